@@ -1,0 +1,111 @@
+r"""Annular shear: inner wall of radius R, mu(r) = mu_w (R/r)^2 for r >= R.
+
+Neumann (default) or Dirichlet at the inner wall, decay as r -> infinity.  With
+:math:`\tilde r = \sqrt{\mu_s}\, r / (A d)` and :math:`\alpha = \sqrt{\mu_w} R/(A d)`
+the decaying solution is :math:`K_{i\alpha}(\tilde r)` and the threshold is the
+smallest root of (thesis eq. 3.16)
+
+.. math:: K'_{i\alpha}\!\left(\sqrt{\mu_s} R / (A d)\right) = 0 \quad\text{(Neumann)},
+          \qquad K_{i\alpha}\!\left(\sqrt{\mu_s} R / (A d)\right) = 0 \quad\text{(Dirichlet)}.
+
+scipy has no Bessel K of imaginary order, so the double-precision route
+(``spectral``, the default) solves the same ODE: in u = log(r/R), P = R/(A d),
+it reads :math:`-g_{uu} + \mu_s P^2 (e^{2u} - 1) g = e P^2 g` with e = mu_w - mu_s
+the eigenvalue, a Schroedinger problem whose smallest eigenvalue is the ground
+state (no node) by Sturm-Liouville theory.  The r^-2 singularity at r = 0 moves
+to u = -infinity, so Chebyshev collocation converges geometrically for every R;
+the domain is cut where the WKB decay exponent reaches 22.  Error estimate:
+twice the difference of two resolutions, floored at eps n^2 (round-off).  About
+1 ms a threshold.  ``mpmath`` evaluates eq. 3.16 itself (K' = -(K_{v-1}+K_{v+1})/2).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._base import Configuration, Solve
+from ._semi_infinite import GAMMA, spectral_threshold
+from .errors import InputError
+from .materials import Material
+from .special import airy_zero, annular_cut
+
+EPS = 2.220446049250313e-16
+
+
+def spectral(size: float, material: Material, bc: str, rtol: float) -> Solve:
+    P = size / material.A
+    mu_s = material.mu_s
+    P2 = P * P
+    return spectral_threshold(
+        "annular", size, bc, rtol, 1.5 * asymptotic(size, material, bc),
+        cut=lambda e: annular_cut(P, mu_s, mu_s + e, GAMMA),
+        coeffs=lambda u: (-1.0, 0.0, mu_s * P2 * np.expm1(2.0 * u), P2),
+    )
+
+
+def mp_closed(size: float, material: Material, bc: str, dps: int = 30) -> Solve:
+    """Thesis eq. (3.16) with mpmath ``besselk`` at ``dps`` digits, rooted next to
+    the spectral root.  Error estimate: bracket + 10^(4-dps) relative."""
+    import mpmath as mp
+
+    from .special import mp_refine
+
+    start = spectral(size, material, bc, 1e-12)
+    with mp.workdps(dps):
+        P = mp.mpf(size) / mp.mpf(material.A)
+        mu_s = mp.mpf(material.mu_s)
+        x = mp.sqrt(mu_s) * P
+
+        def F(e):
+            nu = 1j * mp.sqrt(mu_s + e) * P
+            if bc == "neumann":
+                return mp.re(mp.besselk(nu - 1, x) + mp.besselk(nu + 1, x))
+            return mp.re(mp.besselk(nu, x))
+
+        root, width = mp_refine(F, start.excess, start.error, dps)
+        e = float(root)
+    return Solve(e, float(width) + 10.0 ** (4 - dps) * e + EPS * e, "mpmath", dps)
+
+
+def solve(size: float, material: Material, bc: str, method: str, rtol: float, surface=None) -> Solve:
+    if method == "eigen" or (method == "auto" and material.law == "jop"):
+        from .stability.configs import solve_configuration
+
+        return solve_configuration("annular", size, material, bc, rtol)
+    if material.law != "linear":
+        raise InputError(f"method={method!r}: the annular closed form holds for the linear law only; use --method eigen")
+    if method in ("auto", "spectral"):
+        return spectral(size, material, bc, rtol)
+    if method == "mpmath":
+        return mp_closed(size, material, bc)
+    raise InputError(f"method={method!r} is not available for annular; allowed: auto, spectral, mpmath, eigen")
+
+
+def asymptotic(size: float, material: Material, bc: str, surface=None) -> float:
+    """Leading large-R excess: z1 (2 mu_s)^{2/3} (R/(A d))^{-2/3}, z1 = |a'_1| or |a_1|."""
+    return airy_zero(bc) * (2.0 * material.mu_s) ** (2.0 / 3.0) * (size / material.A) ** (-2.0 / 3.0)
+
+
+def field(r, mu_wall, size):
+    """mu(r) = mu_w (R/r)^2."""
+    r = np.asarray(r, float)
+    return mu_wall * (size / r) ** 2
+
+
+CONFIG = Configuration(
+    name="annular",
+    size_symbol="R",
+    size_label="inner radius R/d",
+    wall_symbol="mu_wall",
+    bcs=("neumann", "dirichlet"),
+    default_bc="neumann",
+    methods=("spectral", "mpmath", "eigen"),
+    solve=solve,
+    asymptotic=asymptotic,
+    field=field,
+    domain=lambda size: (size, math.inf),
+    geometry="cylindrical",
+    power=-2.0 / 3.0,
+)

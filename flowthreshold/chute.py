@@ -1,0 +1,185 @@
+r"""Vertical chute of width W: mu(x) = mu_w |x| / (W/2), x from the centre line.
+
+By symmetry g'(0) = 0 on the centre line; at the wall g'(W/2) = 0 (Neumann,
+default) or g(W/2) = 0 (Dirichlet).  With :math:`c = (2 A d \mu_w / W)^{2/3}`,
+:math:`s_0 = \mu_s / c` and :math:`s_1 = (\mu_s - \mu_w)/c` the threshold is the
+smallest root of (thesis eq. 3.19)
+
+.. math:: \mathrm{Ai}'(s_0)\mathrm{Bi}'(s_1) - \mathrm{Bi}'(s_0)\mathrm{Ai}'(s_1) = 0
+          \quad\text{(Neumann)},\qquad
+          \mathrm{Ai}'(s_0)\mathrm{Bi}(s_1) - \mathrm{Bi}'(s_0)\mathrm{Ai}(s_1) = 0
+          \quad\text{(Dirichlet)}.
+
+Double-precision route (``closed``): the equation is divided by Bi'(s0) and the
+ratio Ai'(s0)/Bi'(s0) = (eAi'/eBi') exp(-4/3 s0^{3/2}) is taken from scipy's
+*scaled* Airy functions (``airye``; exact underflow to 0 at large W), while the
+oscillatory side s1 <= 0 uses the unscaled ``airy`` (``airye`` is NaN there).
+The unknown is the excess e = mu_w - mu_s, so s1 = -e/c keeps full relative
+precision at large W.  The first sign change is located on a geometric grid of
+e (ratio 1.05, far finer than the >= 1.7x gap to the second root) and refined by
+Brent's method.  Error estimate: the function's rounding noise
+(10 eps x the size of its two terms) over its slope, plus the bracket.
+About 0.15 ms a threshold.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._base import Configuration, Solve
+from .errors import ConvergenceError, InputError
+from .materials import Material
+from .special import airy_zero
+
+EPS = 2.220446049250313e-16
+_GRID = np.geomspace(1e-3, 1e3, 284)  # ratio ~1.05
+
+
+def _G(e, s: float, mu_s: float, bc: str):
+    """Characteristic function divided by Bi'(s0), and the size of its terms."""
+    from scipy.special import airy, airye
+
+    e = np.asarray(e, float)
+    mu_w = mu_s + e
+    c = np.cbrt((2.0 * mu_w / s) ** 2)
+    s0 = mu_s / c
+    s1 = -e / c
+    _, eaip0, _, ebip0 = airye(s0)
+    with np.errstate(under="ignore"):
+        r0 = (eaip0 / ebip0) * np.exp(-(4.0 / 3.0) * s0 * np.sqrt(s0))
+    ai1, aip1, bi1, bip1 = airy(s1)
+    if bc == "neumann":
+        t1, t2 = r0 * bip1, aip1
+    else:
+        t1, t2 = r0 * bi1, ai1
+    return t1 - t2, np.abs(t1) + np.abs(t2)
+
+
+def closed(size: float, material: Material, bc: str) -> Solve:
+    from scipy.optimize import brentq
+
+    s = size / material.A
+    mu_s = material.mu_s
+    grid = asymptotic(size, material, bc) * _GRID
+    g, _ = _G(grid, s, mu_s, bc)
+    flips = np.nonzero(np.signbit(g[:-1]) != np.signbit(g[1:]))[0]
+    if flips.size == 0 or not np.all(np.isfinite(g[: flips[0] + 2])):
+        raise ConvergenceError(f"chute: no sign change of the Airy characteristic function for W/d={size:g}")
+    a, b = grid[flips[0]], grid[flips[0] + 1]
+    f = lambda e: float(_G(e, s, mu_s, bc)[0])  # noqa: E731
+    e = brentq(f, a, b, xtol=1e-300, rtol=4 * EPS, maxiter=200)
+    h = 1e-6 * e
+    (gp, gm), _ = _G(np.array([e + h, e - h]), s, mu_s, bc)
+    slope = (gp - gm) / (2 * h)
+    _, scale = _G(e, s, mu_s, bc)
+    err = 10 * EPS * float(scale) / abs(slope) + 4 * EPS * e
+    if not math.isfinite(err):
+        raise ConvergenceError(f"chute: root at W/d={size:g} has no finite error estimate")
+    return Solve(float(e), float(err), "closed", None)
+
+
+def spectral(size: float, material: Material, bc: str, rtol: float) -> Solve:
+    """Chebyshev collocation in y = (W/2 - x)/A (distance from the wall):
+    -g'' + mu_s (y/H) g = e (1 - y/H) g, H = W/(2A), cut at the WKB point where
+    the decay towards the centre has reached exp(-22) when that lies inside."""
+    from .special import decay_exponent_target
+    from .stability.collocation import adaptive, solve as csolve
+
+    H = 0.5 * size / material.A
+    mu_s = material.mu_s
+    gam = decay_exponent_target()
+    bc_wall = (0.0, 1.0) if bc == "neumann" else (1.0, 0.0)
+
+    def build_for(e_guess):
+        mu_w = mu_s + e_guess
+        # decay from the turning point y_t = e H / mu_w to the centre: (2/3)(H/mu_w) mu_s^1.5
+        Y = H
+        if (2.0 / 3.0) * (H / mu_w) * mu_s**1.5 > gam:
+            Y = H - (H / mu_w) * (mu_s - (1.5 * gam * mu_w / H) ** (2.0 / 3.0))
+
+        def build(n):
+            return csolve(
+                n, 0.0, Y, 0, 0, 0, bc_wall, (0.0, 1.0),
+                coeff_fn=lambda y: (-1.0, 0.0, mu_s * y / H, 1.0 - y / H), vectors=False,
+            )
+
+        return build
+
+    e_guess = asymptotic(size, material, bc)
+    for _ in range(6):
+        r = adaptive(build_for(e_guess), "smallest_positive", rtol, what="chute threshold")
+        if r.value <= e_guess * (1 + 1e-3):
+            return Solve(r.value, r.error, "spectral", r.n)
+        e_guess = r.value * 1.01
+    raise ConvergenceError(f"chute spectral: truncation did not settle for W/d={size:g}")
+
+
+def mp_closed(size: float, material: Material, bc: str, dps: int = 30) -> Solve:
+    """The thesis formula (3.19) evaluated with mpmath at ``dps`` digits, rooted
+    next to the double-precision root.  Error estimate: 10^(4-dps) relative plus
+    the final rounding to double."""
+    import mpmath as mp
+
+    from .special import mp_refine
+
+    start = closed(size, material, bc)
+    with mp.workdps(dps):
+        s = mp.mpf(size) / mp.mpf(material.A)
+        mu_s = mp.mpf(material.mu_s)
+
+        def F(e):
+            c = mp.cbrt((2 * (mu_s + e) / s) ** 2)
+            s0, s1 = mu_s / c, -e / c
+            a0p, b0p = mp.airyai(s0, 1), mp.airybi(s0, 1)
+            if bc == "neumann":
+                return a0p * mp.airybi(s1, 1) - b0p * mp.airyai(s1, 1)
+            return a0p * mp.airybi(s1) - b0p * mp.airyai(s1)
+
+        root, width = mp_refine(F, start.excess, start.error, dps)
+        e = float(root)
+    return Solve(e, float(width) + 10.0 ** (4 - dps) * e + EPS * e, "mpmath", dps)
+
+
+def solve(size: float, material: Material, bc: str, method: str, rtol: float, surface=None) -> Solve:
+    if method == "eigen" or (method == "auto" and material.law == "jop"):
+        from .stability.configs import solve_configuration
+
+        return solve_configuration("chute", size, material, bc, rtol)
+    if material.law != "linear":
+        raise InputError(f"method={method!r}: the chute closed form holds for the linear law only; use --method eigen")
+    if method in ("auto", "closed"):
+        return closed(size, material, bc)
+    if method == "spectral":
+        return spectral(size, material, bc, rtol)
+    if method == "mpmath":
+        return mp_closed(size, material, bc)
+    raise InputError(f"method={method!r} is not available for chute; allowed: auto, closed, spectral, mpmath, eigen")
+
+
+def asymptotic(size: float, material: Material, bc: str, surface=None) -> float:
+    """Leading large-W excess: |a'_1| or |a_1| times (2 A d mu_s / W)^{2/3}."""
+    return airy_zero(bc) * (2.0 * material.A * material.mu_s / size) ** (2.0 / 3.0)
+
+
+def field(x, mu_wall, size):
+    """mu(x) = mu_w |x| / (W/2)."""
+    return mu_wall * np.abs(np.asarray(x, float)) / (0.5 * size)
+
+
+CONFIG = Configuration(
+    name="chute",
+    size_symbol="W",
+    size_label="chute width W/d",
+    wall_symbol="mu_wall",
+    bcs=("neumann", "dirichlet"),
+    default_bc="neumann",
+    methods=("closed", "spectral", "mpmath", "eigen"),
+    solve=solve,
+    asymptotic=asymptotic,
+    field=field,
+    domain=lambda size: (0.0, 0.5 * size),
+    geometry="cartesian",
+    power=-2.0 / 3.0,
+)

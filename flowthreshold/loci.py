@@ -1,0 +1,135 @@
+"""Loci (threshold against size) and the four-configuration comparison.
+
+No terminal code here: long runs report through an optional
+``progress(done, total)`` callback.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+
+from .api import CONFIGURATIONS, get_configuration, threshold
+from .errors import InputError, check_positive
+from .materials import DISKS, Material
+from .results import ThresholdResult
+
+CSV_COLUMNS = (
+    "configuration", "bc", "surface", "material", "law", "mu_s", "A", "mu_2", "size", "threshold", "excess",
+    "error_estimate", "theta_deg", "method", "resolution", "warning",
+)
+
+Progress = Callable[[int, int], None]
+
+
+def size_grid(min_size: float = 1.0, max_size: float = 200.0, points: int = 200, log: bool = False) -> np.ndarray:
+    """Sizes from ``min_size`` to ``max_size`` (linear, or geometric with ``log``)."""
+    lo = check_positive("min size", min_size)
+    hi = check_positive("max size", max_size)
+    if not lo < hi:
+        raise InputError(f"size range {lo:g}..{hi:g} is empty; allowed: min < max")
+    if not (isinstance(points, (int, np.integer)) and 2 <= points <= 100000):
+        raise InputError(f"points={points!r} is out of range; allowed: 2 <= points <= 100000")
+    return np.geomspace(lo, hi, points) if log else np.linspace(lo, hi, points)
+
+
+@dataclass(frozen=True)
+class Locus:
+    """Thresholds of one configuration over a set of sizes.
+
+    Arrays ``sizes``, ``thresholds``, ``excess``, ``error_estimates`` (absolute)
+    and, for the incline, ``theta_deg``; the per-point records in ``results``.
+    """
+
+    configuration: str
+    bc: str
+    material: Material
+    results: tuple[ThresholdResult, ...]
+    surface: str | None = None
+    sizes: np.ndarray = field(init=False, repr=False)
+    thresholds: np.ndarray = field(init=False, repr=False)
+    excess: np.ndarray = field(init=False, repr=False)
+    error_estimates: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        for name, attr in (("sizes", "size"), ("thresholds", "threshold"), ("excess", "excess"),
+                           ("error_estimates", "error_estimate")):
+            a = np.array([getattr(r, attr) for r in self.results], float)
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+
+    @property
+    def theta_deg(self) -> np.ndarray | None:
+        if self.configuration != "incline":
+            return None
+        return np.degrees(np.arctan(self.thresholds))
+
+    def rows(self):
+        return [result_row(r) for r in self.results]
+
+    def to_csv(self, path) -> None:
+        """Write one self-describing row per point (atomically; ``-`` = stdout)."""
+        from .export import write_csv
+
+        write_csv(path, CSV_COLUMNS, self.rows())
+
+
+def result_row(r: ThresholdResult) -> list:
+    m = r.material
+    return [
+        r.configuration, r.bc, r.surface, m.name, m.law, m.mu_s, m.A, m.mu_2, r.size, r.threshold, r.excess,
+        r.error_estimate, r.theta_deg, r.method, r.resolution, "; ".join(r.warnings) or None,
+    ]
+
+
+def locus(
+    configuration: str,
+    sizes: Sequence[float] | np.ndarray | None = None,
+    material: Material = DISKS,
+    bc: str | None = None,
+    method: str = "auto",
+    surface: str | None = None,
+    rtol: float = 1e-12,
+    progress: Progress | None = None,
+) -> Locus:
+    """Thresholds at each size (default: 200 sizes from 1 to 200, as the thesis
+    figures).  Every point is an independent ``threshold`` call, so each carries
+    its own error estimate."""
+    cfg = get_configuration(configuration)
+    if sizes is None:
+        sizes = size_grid()
+    sizes = np.atleast_1d(np.asarray(sizes, dtype=float))
+    if sizes.size == 0:
+        raise InputError("sizes is empty; allowed: one or more sizes > 0")
+    for s in sizes:
+        check_positive("size", s)
+    out = []
+    for i, s in enumerate(sizes):
+        out.append(threshold(cfg.name, float(s), material, bc, method, surface, rtol))
+        if progress is not None:
+            progress(i + 1, sizes.size)
+    return Locus(cfg.name, out[0].bc, material, tuple(out), out[0].surface)
+
+
+def compare(
+    sizes: Sequence[float] | np.ndarray | None = None,
+    material: Material = DISKS,
+    rtol: float = 1e-12,
+    progress: Progress | None = None,
+) -> dict[str, Locus]:
+    """All four loci with their default wall conditions on one size grid
+    (thesis Fig. 3.6)."""
+    if sizes is None:
+        sizes = size_grid()
+    sizes = np.atleast_1d(np.asarray(sizes, float))
+    total = sizes.size * len(CONFIGURATIONS)
+    done = [0]
+
+    def step(i, n):
+        done[0] += 1
+        if progress is not None:
+            progress(done[0], total)
+
+    return {name: locus(name, sizes, material, rtol=rtol, progress=step) for name in CONFIGURATIONS}

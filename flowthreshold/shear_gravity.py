@@ -1,0 +1,117 @@
+r"""Planar shear with gravity: moving wall at z = 0, mu(z) = mu_w / (1 + z/l) for
+z >= 0, l = P_wall / (phi rho_s G) the loading length; unbounded below.
+
+Neumann (default) or Dirichlet at the wall, decay as z -> infinity.  With
+:math:`\tilde z = 2\sqrt{\mu_s}(z + l)/(A d)`, :math:`\alpha = \mu_w l / (2\sqrt{\mu_s} A d)`
+and :math:`z_0 = 2\sqrt{\mu_s}\, l/(A d)` the decaying solution is Whittaker's
+:math:`W_{\alpha,1/2}(\tilde z)` and the threshold is the smallest root of
+(thesis eq. 3.12)
+
+.. math:: \left(\frac{z_0}{2} - \alpha\right) W_{\alpha,1/2}(z_0) - W_{\alpha+1,1/2}(z_0) = 0
+          \quad\text{(Neumann)},\qquad W_{\alpha,1/2}(z_0) = 0 \quad\text{(Dirichlet)}.
+
+scipy's ``hyperu`` is NaN from l/d ~ 42 on, so the double-precision route
+(``spectral``, the default) solves the ODE in u = log(1 + z/l), L = l/(A d):
+:math:`-g_{uu} + g_u + L^2 \mu_s e^u (e^u - 1) g = e L^2 e^u g`, e = mu_w - mu_s
+the eigenvalue (smallest = ground state).  The 1/z singularity at z = -l goes to
+u = -infinity; the domain is cut where the WKB decay exponent reaches 22.  Error
+estimate: twice the difference of two resolutions, floored at eps n^2.  About
+1 ms a threshold.  ``mpmath`` evaluates eq. 3.12 with ``whitw``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._base import Configuration, Solve
+from ._semi_infinite import GAMMA, spectral_threshold
+from .errors import InputError
+from .materials import Material
+from .special import airy_zero, shear_cut
+
+EPS = 2.220446049250313e-16
+
+
+def spectral(size: float, material: Material, bc: str, rtol: float) -> Solve:
+    L = size / material.A
+    mu_s = material.mu_s
+    L2 = L * L
+
+    def coeffs(u):
+        eu = np.exp(u)
+        return (-1.0, 1.0, L2 * mu_s * eu * np.expm1(u), L2 * eu)
+
+    return spectral_threshold(
+        "shear-gravity", size, bc, rtol, 1.3 * asymptotic(size, material, bc),
+        cut=lambda e: shear_cut(L, mu_s, mu_s + e, GAMMA),
+        coeffs=coeffs,
+    )
+
+
+def mp_closed(size: float, material: Material, bc: str, dps: int = 30) -> Solve:
+    """Thesis eq. (3.12) with mpmath ``whitw`` at ``dps`` digits, rooted next to
+    the spectral root.  Error estimate: bracket + 10^(4-dps) relative."""
+    import mpmath as mp
+
+    from .special import mp_refine
+
+    start = spectral(size, material, bc, 1e-12)
+    with mp.workdps(dps):
+        L = mp.mpf(size) / mp.mpf(material.A)
+        mu_s = mp.mpf(material.mu_s)
+        z0 = 2 * mp.sqrt(mu_s) * L
+
+        def F(e):
+            k = (mu_s + e) * L / (2 * mp.sqrt(mu_s))
+            if bc == "neumann":
+                return (z0 / 2 - k) * mp.whitw(k, 0.5, z0) - mp.whitw(k + 1, 0.5, z0)
+            return mp.whitw(k, 0.5, z0)
+
+        root, width = mp_refine(F, start.excess, start.error, dps)
+        e = float(root)
+    return Solve(e, float(width) + 10.0 ** (4 - dps) * e + EPS * e, "mpmath", dps)
+
+
+def solve(size: float, material: Material, bc: str, method: str, rtol: float, surface=None) -> Solve:
+    if method == "eigen" or (method == "auto" and material.law == "jop"):
+        from .stability.configs import solve_configuration
+
+        return solve_configuration("shear-gravity", size, material, bc, rtol)
+    if material.law != "linear":
+        raise InputError(
+            f"method={method!r}: the shear-gravity closed form holds for the linear law only; use --method eigen"
+        )
+    if method in ("auto", "spectral"):
+        return spectral(size, material, bc, rtol)
+    if method == "mpmath":
+        return mp_closed(size, material, bc)
+    raise InputError(f"method={method!r} is not available for shear-gravity; allowed: auto, spectral, mpmath, eigen")
+
+
+def asymptotic(size: float, material: Material, bc: str, surface=None) -> float:
+    """Leading large-l excess: z1 (mu_s A d / l)^{2/3}, z1 = |a'_1| or |a_1|."""
+    return airy_zero(bc) * (material.mu_s * material.A / size) ** (2.0 / 3.0)
+
+
+def field(z, mu_wall, size):
+    """mu(z) = mu_w / (1 + z/l)."""
+    return mu_wall / (1.0 + np.asarray(z, float) / size)
+
+
+CONFIG = Configuration(
+    name="shear-gravity",
+    size_symbol="l",
+    size_label="loading length l/d",
+    wall_symbol="mu_wall",
+    bcs=("neumann", "dirichlet"),
+    default_bc="neumann",
+    methods=("spectral", "mpmath", "eigen"),
+    solve=solve,
+    asymptotic=asymptotic,
+    field=field,
+    domain=lambda size: (0.0, math.inf),
+    geometry="cartesian",
+    power=-2.0 / 3.0,
+)

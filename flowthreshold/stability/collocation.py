@@ -1,0 +1,198 @@
+"""Chebyshev collocation for 1D second-order eigenvalue problems.
+
+The operator is written in a computational variable ``u`` on a finite interval
+``[u0, u1]``:
+
+    (a2(u) g'' + a1(u) g' + a0(u) g) = sigma * w(u) g,
+
+with a homogeneous condition ``alpha g + beta g' = 0`` at each end.  The
+boundary values are eliminated exactly (they are solved for from the two
+boundary rows), so the discrete problem has the size of the interior grid and
+carries no spurious infinite eigenvalues.  Both the plain and the weighted
+(``w``) problems reduce to a standard dense eigenproblem of the row-scaled
+matrix, solved by LAPACK through :func:`scipy.linalg.eig`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Callable
+
+import numpy as np
+
+ArrayFn = Callable[[np.ndarray], np.ndarray]
+
+
+@lru_cache(maxsize=64)
+def cheb(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Chebyshev-Gauss-Lobatto points t_j = cos(pi j / n) and the first and
+    second differentiation matrices (Trefethen, Spectral Methods in MATLAB,
+    with the negative-sum trick for the diagonal)."""
+    j = np.arange(n + 1)
+    t = np.cos(np.pi * j / n)
+    c = np.ones(n + 1)
+    c[0] = c[-1] = 2.0
+    c *= (-1.0) ** j
+    dt = t[:, None] - t[None, :]
+    D = np.outer(c, 1.0 / c) / (dt + np.eye(n + 1))
+    D -= np.diag(D.sum(axis=1))
+    D2 = D @ D
+    D2 -= np.diag(D2.sum(axis=1))
+    for a in (t, D, D2):
+        a.setflags(write=False)
+    return t, D, D2
+
+
+@dataclass(frozen=True)
+class Discrete:
+    """Eigenvalues and interior/boundary bookkeeping of one discretisation."""
+
+    u: np.ndarray  # grid in u, ascending
+    values: np.ndarray  # eigenvalues (complex), unsorted
+    vectors: np.ndarray  # eigenvectors on the full grid (boundary values restored)
+
+
+def solve(
+    n: int,
+    u0: float,
+    u1: float,
+    a2: np.ndarray | float,
+    a1: np.ndarray | float,
+    a0: np.ndarray | float,
+    bc0: tuple[float, float],
+    bc1: tuple[float, float],
+    weight: np.ndarray | None = None,
+    coeff_fn: Callable[[np.ndarray], tuple] | None = None,
+    vectors: bool = True,
+) -> Discrete:
+    """Discretise on ``n + 1`` points and return all eigenvalues.
+
+    ``coeff_fn(u) -> (a2, a1, a0, w)`` evaluated on the ascending grid takes
+    precedence over the array arguments (``w`` may be ``None``).
+    """
+    import scipy.linalg as sla
+
+    t, D, D2 = cheb(n)
+    # ascending order in u: reverse the Chebyshev ordering
+    t = t[::-1]
+    D = D[::-1, ::-1]
+    D2 = D2[::-1, ::-1]
+    half = 0.5 * (u1 - u0)
+    u = u0 + half * (t + 1.0)
+    Du = D / half
+    D2u = D2 / half**2
+    if coeff_fn is not None:
+        a2, a1, a0, weight = coeff_fn(u)
+    a2 = np.broadcast_to(np.asarray(a2, float), u.shape)
+    a1 = np.broadcast_to(np.asarray(a1, float), u.shape)
+    a0 = np.broadcast_to(np.asarray(a0, float), u.shape)
+    L = a2[:, None] * D2u + a1[:, None] * Du + np.diag(a0)
+    # boundary rows: alpha g + beta g' = 0 at u0 (index 0) and u1 (index n)
+    B = np.empty((2, n + 1))
+    B[0] = bc0[1] * Du[0]
+    B[0, 0] += bc0[0]
+    B[1] = bc1[1] * Du[n]
+    B[1, n] += bc1[0]
+    bnd = np.array([0, n])
+    inner = np.arange(1, n)
+    T = -np.linalg.solve(B[:, bnd], B[:, inner])  # boundary values = T @ interior
+    M = L[np.ix_(inner, inner)] + L[np.ix_(inner, bnd)] @ T
+    if weight is not None:
+        # M g = sigma w g  <=>  (M^{-1} W) g = (1/sigma) g: M^{-1} W is a smoothing
+        # (compact) operator, well conditioned even where the weight vanishes.
+        w = np.broadcast_to(np.asarray(weight, float), u.shape)[inner]
+        M = np.linalg.solve(M, np.diag(w))
+    if vectors:
+        vals, vecs = sla.eig(M, check_finite=False, overwrite_a=True)
+        full = np.empty((n + 1, vecs.shape[1]), dtype=vecs.dtype)
+        full[inner] = vecs
+        full[bnd] = T @ vecs
+    else:
+        vals = sla.eigvals(M, check_finite=False, overwrite_a=True)
+        full = np.empty((n + 1, 0))
+    if weight is not None:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            vals = np.where(vals != 0, 1.0 / vals, np.inf)
+    return Discrete(u=u, values=vals, vectors=full)
+
+
+def pick(values: np.ndarray, rule: str, imag_tol: float = 1e-8) -> int:
+    """Index of the physical ground-state eigenvalue.
+
+    ``largest``: the real eigenvalue with the largest real part (growth rate).
+    ``smallest_positive``: the smallest real positive eigenvalue (threshold
+    pencils, whose exact spectrum is real and positive).
+    Nearly-real means |Im| <= imag_tol * max(1, |Re|).
+    """
+    finite = np.isfinite(values)  # QZ: infinite eigenvalues of a singular weight
+    re = np.where(finite, values.real, 0.0)
+    im = np.where(finite, values.imag, np.inf)
+    real = finite & (np.abs(im) <= imag_tol * np.maximum(1.0, np.abs(re)))
+    if rule == "largest":
+        cand = np.where(real)[0]
+        if cand.size == 0:
+            return -1
+        return int(cand[np.argmax(re[cand])])
+    if rule == "smallest_positive":
+        cand = np.where(real & (re > 0))[0]
+        if cand.size == 0:
+            return -1
+        return int(cand[np.argmin(re[cand])])
+    raise ValueError(rule)
+
+
+EPS = float(np.finfo(float).eps)
+SCHEDULE = (32, 48, 64, 96, 128, 192)
+
+
+@dataclass(frozen=True)
+class Adaptive:
+    value: float
+    error: float
+    n: int
+    disc: Discrete
+    index: int
+
+
+def adaptive(
+    build: Callable[[int], Discrete],
+    rule: str,
+    rtol: float,
+    schedule: tuple[int, ...] = SCHEDULE,
+    what: str = "eigenvalue",
+) -> Adaptive:
+    """Solve at increasing resolutions until two successive ones agree.
+
+    The error estimate of the finer solve is ``max(2 |v_n - v_prev|, eps n^2 |v_n|)``:
+    the first term bounds the truncation error of the coarser solve (and so,
+    with spectral convergence, of the finer one); the second is the round-off
+    floor of collocation with a second-derivative matrix, measured on this
+    machine to bound the observed error for n <= 128.  A mode that does not
+    persist from one resolution to the next (a spurious mode) shows up as a
+    large difference and forces a further refinement.
+    """
+    prev = None
+    last = None
+    for n in schedule:
+        d = build(n)
+        i = pick(d.values, rule)
+        if i < 0:
+            prev = None
+            continue
+        v = float(d.values[i].real)
+        if prev is not None:
+            err = max(2.0 * abs(v - prev), EPS * n * n * abs(v))
+            last = (v, err, n)
+            if err <= rtol * abs(v):
+                return Adaptive(v, err, n, d, i)
+        prev = v
+    from ..errors import ConvergenceError
+
+    if last is None:
+        raise ConvergenceError(f"no admissible {what} found at resolutions {schedule[0]}..{schedule[-1]}")
+    v, err, n = last
+    raise ConvergenceError(
+        f"{what} did not reach rtol={rtol:.1e} by resolution n={n} "
+        f"(best {v:.16g}, estimated relative error {err / abs(v):.1e})"
+    )
