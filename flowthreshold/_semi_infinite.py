@@ -5,7 +5,7 @@ consistent with the excess found."""
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 from ._base import Solve
 from .errors import ConvergenceError
@@ -20,14 +20,17 @@ def spectral_threshold(
     e_guess: float,
     cut: Callable[[float], float],
     coeffs: Callable,
+    wall: tuple[float, float] | None = None,
 ) -> Solve:
     """``cut(e) -> U`` (domain [0, U] in u), ``coeffs(u) -> (a2, a1, a0, w)`` of
     ``a2 g'' + a1 g' + a0 g = e w g``; the wall (u = 0) takes ``bc``, the cut is
     Dirichlet.  The cut is chosen for an excess at least as large as the one
-    found, so the decay exponent actually reached is >= 22."""
-    from .stability.collocation import adaptive, solve as csolve
+    found, so the decay exponent actually reached is >= 22.  ``wall`` overrides
+    the (alpha, beta) of the wall condition alpha g + beta g' = 0."""
+    from .stability.collocation import adaptive
+    from .stability.collocation import solve as csolve
 
-    bc_wall = (0.0, 1.0) if bc == "neumann" else (1.0, 0.0)
+    bc_wall = wall or ((0.0, 1.0) if bc == "neumann" else (1.0, 0.0))
     guess = e_guess
     for _ in range(8):
         U = cut(guess)

@@ -66,7 +66,7 @@ def mp_closed(size: float, material: Material, bc: str, dps: int = 30) -> Solve:
 
         root, width = mp_refine(F, start.excess, start.error, dps)
         e = float(root)
-    return Solve(e, float(width) + 10.0 ** (4 - dps) * e + EPS * e, "mpmath", dps)
+    return Solve(e, float(width) + 10.0 ** (4 - dps) * e + 2 * EPS * e, "mpmath", dps)
 
 
 def solve(size: float, material: Material, bc: str, method: str, rtol: float, surface=None) -> Solve:

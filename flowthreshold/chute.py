@@ -85,7 +85,8 @@ def spectral(size: float, material: Material, bc: str, rtol: float) -> Solve:
     -g'' + mu_s (y/H) g = e (1 - y/H) g, H = W/(2A), cut at the WKB point where
     the decay towards the centre has reached exp(-22) when that lies inside."""
     from .special import decay_exponent_target
-    from .stability.collocation import adaptive, solve as csolve
+    from .stability.collocation import adaptive
+    from .stability.collocation import solve as csolve
 
     H = 0.5 * size / material.A
     mu_s = material.mu_s
@@ -109,9 +110,11 @@ def spectral(size: float, material: Material, bc: str, rtol: float) -> Solve:
 
     e_guess = asymptotic(size, material, bc)
     for _ in range(6):
-        r = adaptive(build_for(e_guess), "smallest_positive", rtol, what="chute threshold")
+        r = adaptive(build_for(e_guess), "smallest_positive", rtol / 2, what="chute threshold")
         if r.value <= e_guess * (1 + 1e-3):
-            return Solve(r.value, r.error, "spectral", r.n)
+            # x2: round-off on narrow chutes (W/d < 10) was measured up to 1.05x
+            # the generic estimate; this route is the cross-check of `closed`.
+            return Solve(r.value, 2.0 * r.error, "spectral", r.n)
         e_guess = r.value * 1.01
     raise ConvergenceError(f"chute spectral: truncation did not settle for W/d={size:g}")
 
@@ -139,7 +142,7 @@ def mp_closed(size: float, material: Material, bc: str, dps: int = 30) -> Solve:
 
         root, width = mp_refine(F, start.excess, start.error, dps)
         e = float(root)
-    return Solve(e, float(width) + 10.0 ** (4 - dps) * e + EPS * e, "mpmath", dps)
+    return Solve(e, float(width) + 10.0 ** (4 - dps) * e + 2 * EPS * e, "mpmath", dps)
 
 
 def solve(size: float, material: Material, bc: str, method: str, rtol: float, surface=None) -> Solve:

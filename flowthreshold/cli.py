@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 import sys
 from enum import Enum
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 
@@ -40,14 +40,16 @@ class Method(str, Enum):
 
 
 MaterialOpt = Annotated[str, typer.Option("--material", "-m", help="Material preset (see `materials`).")]
-MuSOpt = Annotated[Optional[float], typer.Option("--mu-s", help="Override mu_s of the preset (> 0).")]
-AOpt = Annotated[Optional[float], typer.Option("--A", help="Override the nonlocal amplitude A (> 0).")]
-BCOpt = Annotated[Optional[BC], typer.Option("--bc", help="Wall condition (default: dirichlet base for incline, neumann walls otherwise).")]
-SurfOpt = Annotated[Optional[BC], typer.Option("--surface", help="Incline only: free-surface condition (default neumann).")]
+MuSOpt = Annotated[float | None, typer.Option("--mu-s", help="Override mu_s of the preset (> 0).")]
+AOpt = Annotated[float | None, typer.Option("--A", help="Override the nonlocal amplitude A (> 0).")]
+BCOpt = Annotated[
+    BC | None, typer.Option("--bc", help="Wall condition (default: dirichlet base for incline, neumann walls otherwise).")
+]
+SurfOpt = Annotated[BC | None, typer.Option("--surface", help="Incline only: free-surface condition (default neumann).")]
 MethodOpt = Annotated[Method, typer.Option("--method", help="auto picks the fastest route meeting --rtol.")]
 RtolOpt = Annotated[float, typer.Option("--rtol", help="Relative tolerance on the excess mu_wall - mu_s.")]
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")]
-CsvOpt = Annotated[Optional[str], typer.Option("--csv", help="Write a CSV file (atomically); '-' for stdout.")]
+CsvOpt = Annotated[str | None, typer.Option("--csv", help="Write a CSV file (atomically); '-' for stdout.")]
 
 
 def _material(name: str, mu_s: float | None, A: float | None):
@@ -115,6 +117,13 @@ class _Progress:
             self.bar.stop()
 
 
+def _console():
+    """rich Console on stdout; wide enough for the tables when piped."""
+    from rich.console import Console
+
+    return Console() if sys.stdout.isatty() else Console(width=160)
+
+
 def _fmt(x: float, err: float) -> str:
     return f"{x:.15g} ± {err:.1e}"
 
@@ -160,8 +169,8 @@ def threshold(
 @app.command("critical-size")
 def critical_size(
     configuration: Annotated[Config, typer.Argument(help="Flow configuration.")],
-    mu_wall: Annotated[Optional[float], typer.Option("--mu-wall", help="mu_wall (tan(theta) for the incline).")] = None,
-    angle: Annotated[Optional[float], typer.Option("--angle", help="Incline only: angle in degrees.")] = None,
+    mu_wall: Annotated[float | None, typer.Option("--mu-wall", help="mu_wall (tan(theta) for the incline).")] = None,
+    angle: Annotated[float | None, typer.Option("--angle", help="Incline only: angle in degrees.")] = None,
     bc: BCOpt = None,
     surface: SurfOpt = None,
     material: MaterialOpt = "disks",
@@ -172,7 +181,8 @@ def critical_size(
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
     """The inverse question: the size below which mu_wall cannot make it flow."""
-    from .api import critical_size as _critical, get_configuration
+    from .api import critical_size as _critical
+    from .api import get_configuration
 
     mat = _material(material, mu_s, A)
     r = _critical(configuration.value, mu_wall, mat, _val(bc), method.value, _val(surface), angle, rtol)
@@ -181,12 +191,12 @@ def critical_size(
         print(json.dumps(r.to_dict()))
         return
     cfg = get_configuration(r.configuration)
-    print(f"{r.configuration}  {cfg.wall_symbol} = {r.mu_wall:.12g}  bc = {r.bc}  ({mat.name}: mu_s = {mat.mu_s:g}, A = {mat.A:g})")
+    print(f"{r.configuration}  {cfg.wall_symbol} = {r.mu_wall:.12g}  bc = {r.bc}  "
+          f"({mat.name}: mu_s = {mat.mu_s:g}, A = {mat.A:g})")
     print(f"  critical {cfg.size_label} = {_fmt(r.size, r.error_estimate)}   (method {r.method})")
 
 
 def _print_locus(L) -> None:
-    from rich.console import Console
     from rich.table import Table
 
     from .api import get_configuration
@@ -206,21 +216,23 @@ def _print_locus(L) -> None:
             row.append(f"{r.theta_deg:.9f}")
         row += [f"{r.excess:.10e}", f"{r.error_estimate:.1e}"]
         t.add_row(*row)
-    Console().print(t)
+    _console().print(t)
 
 
 def _warn_locus(results) -> None:
     flagged = [r for r in results if r.warnings]
     if flagged:
-        print(f"warning: {len(flagged)} point(s) {flagged[0].warnings[0].split(' is above')[0].split('=')[0]} above the "
-              f"validated range of the local law (first at size {flagged[0].size:g}); see the CSV 'warning' column",
+        r = flagged[0]
+        print(f"warning: {len(flagged)} point(s) above mu_wall = {r.material.mu_valid_max:g}, the validated range of the "
+              f"{r.material.name} local law (first at size {r.size:g}); computed anyway, "
+              "flagged in the CSV 'warning' column",
               file=sys.stderr)
 
 
 @app.command()
 def locus(
     configuration: Annotated[Config, typer.Argument(help="Flow configuration.")],
-    sizes: Annotated[Optional[str], typer.Option("--sizes", help="Comma-separated sizes, e.g. 10,20,30.")] = None,
+    sizes: Annotated[str | None, typer.Option("--sizes", help="Comma-separated sizes, e.g. 10,20,30.")] = None,
     min_size: Annotated[float, typer.Option("--min", help="Smallest size.")] = 1.0,
     max_size: Annotated[float, typer.Option("--max", help="Largest size.")] = 200.0,
     points: Annotated[int, typer.Option("--points", help="Number of sizes.")] = 200,
@@ -256,7 +268,7 @@ def locus(
 
 @app.command()
 def compare(
-    sizes: Annotated[Optional[str], typer.Option("--sizes", help="Comma-separated sizes.")] = None,
+    sizes: Annotated[str | None, typer.Option("--sizes", help="Comma-separated sizes.")] = None,
     min_size: Annotated[float, typer.Option("--min", help="Smallest size.")] = 1.0,
     max_size: Annotated[float, typer.Option("--max", help="Largest size.")] = 200.0,
     points: Annotated[int, typer.Option("--points", help="Number of sizes.")] = 200,
@@ -270,7 +282,8 @@ def compare(
 ) -> None:
     """All four loci on one size grid, default wall conditions (thesis Fig. 3.6)."""
     from .export import check_writable, write_csv
-    from .loci import CSV_COLUMNS, compare as _compare
+    from .loci import CSV_COLUMNS
+    from .loci import compare as _compare
 
     mat = _material(material, mu_s, A)
     grid = _sizes(sizes, min_size, max_size, points, log)
@@ -284,7 +297,6 @@ def compare(
         if csv != "-" and not quiet:
             print(f"wrote {sum(len(L.results) for L in loci.values())} rows to {csv}", file=sys.stderr)
         return
-    from rich.console import Console
     from rich.table import Table
 
     names = list(loci)
@@ -294,24 +306,23 @@ def compare(
         t.add_column(f"{n} ({loci[n].bc})", justify="right")
     for i, s in enumerate(loci[names[0]].sizes):
         t.add_row(f"{s:.6g}", *[f"{loci[n].thresholds[i]:.10f}" for n in names])
-    Console().print(t)
+    _console().print(t)
 
 
 @app.command()
 def materials() -> None:
     """List the material presets."""
-    from rich.console import Console
     from rich.table import Table
 
     from .materials import MATERIALS
 
     t = Table(title="material presets (override with --mu-s, --A)")
     for col in ("name", "law", "mu_s", "A", "b", "mu_2", "I0", "validated mu <"):
-        t.add_column(col)
+        t.add_column(col, no_wrap=True)
     for m in MATERIALS.values():
         t.add_row(*[("" if v is None else f"{v:g}" if isinstance(v, float) else str(v)) for v in
                     (m.name, m.law, m.mu_s, m.A, m.b, m.mu_2, m.I0, m.mu_valid_max)])
-    Console().print(t)
+    _console().print(t)
 
 
 def main(argv: list[str] | None = None) -> int:

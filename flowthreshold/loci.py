@@ -6,8 +6,8 @@ No terminal code here: long runs report through an optional
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
 
 import numpy as np
 

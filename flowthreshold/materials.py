@@ -65,7 +65,7 @@ class Material:
             raise InputError(f"material {self.name!r} follows the linear law; dmu is defined for the Jop law only")
         return self.mu_2 - self.mu_s  # type: ignore[operator]
 
-    def with_overrides(self, mu_s: float | None = None, A: float | None = None) -> "Material":
+    def with_overrides(self, mu_s: float | None = None, A: float | None = None) -> Material:
         """A copy with ``mu_s`` and/or ``A`` replaced (validated again)."""
         if mu_s is None and A is None:
             return self

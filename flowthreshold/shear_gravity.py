@@ -12,7 +12,8 @@ and :math:`z_0 = 2\sqrt{\mu_s}\, l/(A d)` the decaying solution is Whittaker's
 
 scipy's ``hyperu`` is NaN from l/d ~ 42 on, so the double-precision route
 (``spectral``, the default) solves the ODE in u = log(1 + z/l), L = l/(A d):
-:math:`-g_{uu} + g_u + L^2 \mu_s e^u (e^u - 1) g = e L^2 e^u g`, e = mu_w - mu_s
+:math:`-g_{uu} + g_u + L^2 \mu_s e^u (e^u - 1) g = e L^2 e^u g`, solved as
+:math:`-h_{uu} + (1/4 + L^2 \mu_s e^u (e^u - 1)) h = e L^2 e^u h`, g = e^{u/2} h, e = mu_w - mu_s
 the eigenvalue (smallest = ground state).  The 1/z singularity at z = -l goes to
 u = -infinity; the domain is cut where the WKB decay exponent reaches 22.  Error
 estimate: twice the difference of two resolutions, floored at eps n^2.  About
@@ -41,12 +42,15 @@ def spectral(size: float, material: Material, bc: str, rtol: float) -> Solve:
 
     def coeffs(u):
         eu = np.exp(u)
-        return (-1.0, 1.0, L2 * mu_s * eu * np.expm1(u), L2 * eu)
+        return (-1.0, 0.0, 0.25 + L2 * mu_s * eu * np.expm1(u), L2 * eu)
 
+    # g = e^{u/2} h removes the first-derivative term (self-adjoint form, far
+    # less round-off); the Neumann wall g_u = 0 becomes h_u + h/2 = 0.
     return spectral_threshold(
         "shear-gravity", size, bc, rtol, 1.3 * asymptotic(size, material, bc),
         cut=lambda e: shear_cut(L, mu_s, mu_s + e, GAMMA),
         coeffs=coeffs,
+        wall=(0.5, 1.0) if bc == "neumann" else (1.0, 0.0),
     )
 
 
@@ -71,7 +75,7 @@ def mp_closed(size: float, material: Material, bc: str, dps: int = 30) -> Solve:
 
         root, width = mp_refine(F, start.excess, start.error, dps)
         e = float(root)
-    return Solve(e, float(width) + 10.0 ** (4 - dps) * e + EPS * e, "mpmath", dps)
+    return Solve(e, float(width) + 10.0 ** (4 - dps) * e + 2 * EPS * e, "mpmath", dps)
 
 
 def solve(size: float, material: Material, bc: str, method: str, rtol: float, surface=None) -> Solve:

@@ -15,9 +15,9 @@ matrix, solved by LAPACK through :func:`scipy.linalg.eig`.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Callable
 
 import numpy as np
 
@@ -164,11 +164,12 @@ def adaptive(
 ) -> Adaptive:
     """Solve at increasing resolutions until two successive ones agree.
 
-    The error estimate of the finer solve is ``max(2 |v_n - v_prev|, eps n^2 |v_n|)``:
-    the first term bounds the truncation error of the coarser solve (and so,
-    with spectral convergence, of the finer one); the second is the round-off
-    floor of collocation with a second-derivative matrix, measured on this
-    machine to bound the observed error for n <= 128.  A mode that does not
+    The value returned is the coarser solve of the first pair that agrees, its
+    error estimate ``max(2 |v_coarse - v_fine|, eps n_coarse^2 |v_coarse|)``:
+    the finer solve validates the coarser one (the difference bounds the
+    coarser truncation error under spectral convergence); the second term is
+    the round-off floor of collocation with a second-derivative matrix,
+    measured on this machine to bound the observed error for n <= 128.  A mode that does not
     persist from one resolution to the next (a spurious mode) shows up as a
     large difference and forces a further refinement.
     """
@@ -182,11 +183,12 @@ def adaptive(
             continue
         v = float(d.values[i].real)
         if prev is not None:
-            err = max(2.0 * abs(v - prev), EPS * n * n * abs(v))
-            last = (v, err, n)
-            if err <= rtol * abs(v):
-                return Adaptive(v, err, n, d, i)
-        prev = v
+            pv, pn, pd, pi = prev
+            err = max(2.0 * abs(v - pv), EPS * pn * pn * abs(pv))
+            last = (pv, err, pn)
+            if err <= rtol * abs(pv):
+                return Adaptive(pv, err, pn, pd, pi)
+        prev = (v, n, d, i)
     from ..errors import ConvergenceError
 
     if last is None:
