@@ -92,7 +92,7 @@ def threshold(
     --------
     >>> r = threshold("incline", 10)
     >>> round(r.threshold, 6), round(r.theta_deg, 3)
-    (0.291985, 16.28)
+    (0.291986, 16.277)
     """
     cfg = get_configuration(configuration)
     size = check_positive("size", size)

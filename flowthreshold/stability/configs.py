@@ -1,0 +1,48 @@
+"""The four configurations through the generic solver (``--method eigen``):
+the physical mu-field in x, lambda(mu_wall) = 0 by root finding.  This is the
+independent check of the closed forms, and the route for the Jop law."""
+
+from __future__ import annotations
+
+import math
+
+from .._base import Solve
+from ..materials import Material
+from .problem import StabilityProblem
+from .solver import threshold_in
+
+
+def problem_for(name: str, size: float, mu_wall: float, material: Material, bc: str,
+                surface: str | None = None, outer: float | None = None) -> StabilityProblem:
+    from ..api import get_configuration
+
+    cfg = get_configuration(name)
+    a, b = cfg.domain(size)
+    if outer is not None:
+        b = outer
+    f = lambda x: cfg.field(x, mu_wall, size)  # noqa: E731
+    if name == "incline":  # z from the free surface (left) to the base (right)
+        return StabilityProblem(f, (a, b), material, "cartesian", surface or "neumann", bc)
+    if name == "chute":  # centre line (symmetry, left) to the wall (right)
+        return StabilityProblem(f, (a, b), material, "cartesian", "neumann", bc)
+    right = "decay" if math.isinf(b) else "neumann"
+    if name == "annular":
+        return StabilityProblem(f, (a, b), material, "cylindrical", bc, right)
+    return StabilityProblem(f, (a, b), material, "cartesian", bc, right, singular_point=-size)
+
+
+def solve_configuration(name: str, size: float, material: Material, bc: str, rtol: float,
+                        surface: str | None = None, outer: float | None = None) -> Solve:
+    from ..api import get_configuration
+
+    cfg = get_configuration(name)
+    rtol = max(rtol, 1e-11)
+    e_as = cfg.asymptotic(size, material, bc, surface)
+    if e_as == 0.0:  # incline with Neumann at both ends: no size effect
+        return Solve(0.0, 0.0, "eigen", None)
+    lo, hi = 0.05 * e_as, 5.0 * e_as
+    if material.law == "jop":
+        hi = min(hi, 0.999 * (material.mu_2 - material.mu_s))
+    mk = lambda e: problem_for(name, size, material.mu_s + e, material, bc, surface, outer)  # noqa: E731
+    e, err, r = threshold_in(mk, (lo, hi), rtol=rtol, name="excess")
+    return Solve(float(e), float(err), "eigen", r.resolution)

@@ -1,0 +1,213 @@
+"""Generic Chebyshev solver for the growth rate of a StabilityProblem and for a
+threshold along a parameter."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ConvergenceError, InputError, NoThresholdError
+from .collocation import EPS, SCHEDULE, pick
+from .collocation import solve as csolve
+from .problem import StabilityProblem
+
+GAMMA = 22.0  # WKB decay exponent at a truncated infinite end
+
+
+@dataclass(frozen=True)
+class EigenResult:
+    """Outcome of a growth-rate solve (immutable).
+
+    ``growth_rate`` is the largest eigenvalue lambda of L (in units of 1/t0);
+    ``error_estimate`` is absolute: twice the difference between the two
+    agreeing resolutions, floored at eps n^2 max|L| (round-off), plus the
+    measured change from doubling the truncation of an infinite end.
+    ``eigenfunction`` is the ground state on ``x`` (max |g| = 1, positive).
+    """
+
+    growth_rate: float
+    error_estimate: float
+    eigenvalues: tuple[float, ...]
+    x: np.ndarray
+    eigenfunction: np.ndarray
+    resolution: int
+    domain_used: tuple[float, float]
+    converged: bool
+    message: str
+
+
+class _Disc:
+    """Map and coefficients of one problem on one (possibly truncated) domain."""
+
+    def __init__(self, p: StabilityProblem, X: float):
+        self.p = p
+        a = p.domain[0]
+        A2 = p.material.A ** 2
+        x0 = p.singular_point
+        if x0 is None and p.m and a > 0:
+            x0 = 0.0
+        self.x0 = x0
+        if x0 is not None:  # x = x0 + (a - x0) e^u
+            self.u0, self.u1 = 0.0, math.log((X - x0) / (a - x0))
+            c = a - x0
+            self.x = lambda u: x0 + c * np.exp(u)
+            self.dx = lambda u: c * np.exp(u)
+        else:
+            self.u0, self.u1 = a, X
+            self.x = lambda u: u
+            self.dx = lambda u: np.ones_like(u)
+        self.A2 = A2
+
+    def coeffs(self, u):
+        x = self.x(u)
+        J = self.dx(u)  # dx/du
+        m = self.p.m
+        with np.errstate(divide="ignore", invalid="ignore"):
+            mx = np.where(x > 0, m / np.where(x > 0, x, 1.0), 0.0) if m else np.zeros_like(x)
+        if self.x0 is not None:  # d/dx = (1/J) d/du, d2/dx2 = (1/J^2)(d2/du2 - d/du)
+            a2 = self.A2 / J**2
+            a1 = self.A2 * (-1.0 / J**2 + mx / J)
+        else:
+            a2 = np.full_like(u, self.A2)
+            a1 = self.A2 * mx
+        return a2, a1, self.p.source(x), None
+
+    def bc(self, bc, end):
+        if bc.kind == "neumann":
+            return (0.0, 1.0)
+        if bc.kind in ("dirichlet", "decay"):
+            return (1.0, 0.0)
+        u = self.u0 if end == 0 else self.u1
+        J = float(self.dx(np.array([u]))[0])
+        return (-bc.k * J, 1.0)  # g_x = k g  <=>  g_u - k J g = 0
+
+    def solve(self, n, vectors=False):
+        return csolve(n, self.u0, self.u1, 0, 0, 0, self.bc(self.p.bc_left, 0), self.bc(self.p.bc_right, 1),
+                      coeff_fn=self.coeffs, vectors=vectors)
+
+
+def _initial_cut(p: StabilityProblem) -> float:
+    """Truncation point of an infinite end: beyond the last x where S > 0 (on a
+    geometric probe grid), far enough that the WKB exponent int sqrt(-S)/A dx
+    reaches GAMMA."""
+    a = p.domain[0]
+    A = p.material.A
+    scale = max(abs(a), A, 1.0)
+    probe = a + scale * np.geomspace(1e-6, 1e8, 600)
+    S = p.source(probe)
+    if S[-1] >= 0:
+        raise InputError("the field does not decay below mu_s at infinity: no decaying ground state; "
+                         "allowed: fields with mu(x) < mu_s far out")
+    pos = np.nonzero(S >= 0)[0]
+    start = probe[pos[-1]] if pos.size else a
+    # integrate outward on a geometric grid from `start`
+    grid = start + (max(start - a, 0) + scale) * (np.geomspace(1e-4, 1e7, 4000))
+    q = np.sqrt(np.maximum(-p.source(grid), 0.0)) / A
+    expo = np.concatenate([[0.0], np.cumsum(0.5 * (q[1:] + q[:-1]) * np.diff(grid))])
+    k = np.searchsorted(expo, GAMMA)
+    if k >= grid.size:
+        raise ConvergenceError("could not find a truncation point for the infinite end")
+    return float(grid[k])
+
+
+def growth_rate(p: StabilityProblem, rtol: float = 1e-10, n_eigs: int = 1, atol: float | None = None) -> EigenResult:
+    """Largest eigenvalue of L with its eigenfunction, at adaptive resolution.
+
+    Converged means two successive resolutions (32, 48, 64, 96, 128, 192) agree
+    to ``rtol`` relative to max(|lambda|, max |S|) (or to ``atol`` if given); for an infinite end the
+    truncation is then doubled in length (beyond the WKB cut) and the change is
+    added to the error estimate.  Spurious modes (not persisting between
+    resolutions) are rejected by the same comparison.
+    """
+    a, b = p.domain
+    X = _initial_cut(p) if math.isinf(b) else b
+    res = _adaptive_growth(p, X, rtol, n_eigs, atol)
+    if math.isinf(b):
+        res2 = _adaptive_growth(p, a + 2 * (X - a), rtol, n_eigs, atol)
+        shift = abs(res2.growth_rate - res.growth_rate)
+        res = EigenResult(res.growth_rate, res.error_estimate + 2 * shift, res.eigenvalues, res.x,
+                          res.eigenfunction, res.resolution, res.domain_used, res.converged,
+                          res.message + f"; truncation at x={X:.6g} changed lambda by {shift:.1e} when doubled")
+    return res
+
+
+def _adaptive_growth(p: StabilityProblem, X: float, rtol: float, n_eigs: int, atol: float | None) -> EigenResult:
+    disc = _Disc(p, X)
+    probe = p.source(disc.x(np.linspace(disc.u0, disc.u1, 65)))
+    # size of the operator's terms: the source and the diffusion over the domain
+    span = (X - p.domain[0]) if disc.x0 is None else (X - disc.x0)
+    scale = max(float(np.max(np.abs(probe))), p.material.A ** 2 / span**2, 1e-300)
+    prev = None
+    for n in SCHEDULE:
+        d = disc.solve(n, vectors=True)
+        i = pick(d.values, "largest")
+        if i < 0:
+            continue
+        lam = float(d.values[i].real)
+        if prev is not None:
+            plam, pn, pd, pi = prev
+            floor = EPS * pn * pn * scale
+            err = max(2 * abs(lam - plam), floor)
+            # converged: within tolerance, or down to the round-off floor (the
+            # error estimate then says what was attained)
+            if err <= (atol if atol is not None else rtol * max(abs(plam), scale)) or err == floor:
+                return _result(pd, pi, plam, err, pn, disc, (p.domain[0], X), n_eigs)
+        prev = (lam, n, d, i)
+    tol = f"atol={atol:.1e}" if atol is not None else f"rtol={rtol:.1e}"
+    raise ConvergenceError(f"growth rate did not converge to {tol} by n={SCHEDULE[-1]}")
+
+
+def _result(d, i, lam, err, n, disc, dom, n_eigs) -> EigenResult:
+    g = d.vectors[:, i].real
+    k = np.argmax(np.abs(g))
+    g = g / g[k]
+    v = d.values
+    real = np.isfinite(v) & (np.abs(v.imag) < 1e-8 * np.maximum(1, np.abs(v.real)))
+    vals = np.sort(v[real].real)[::-1]
+    x = disc.x(d.u)
+    for arr in (x, g):
+        arr.setflags(write=False)
+    return EigenResult(lam, err, tuple(float(v) for v in vals[:n_eigs]), x, g, n, dom, True,
+                       f"converged at n={n}")
+
+
+def threshold_in(
+    make: Callable[[float], StabilityProblem],
+    bracket: tuple[float, float],
+    rtol: float = 1e-10,
+    name: str = "p",
+) -> tuple[float, float, EigenResult]:
+    """Root of lambda(p) = 0 for a family ``make(p)`` in ``bracket``.
+
+    Returns (p, error estimate of p, the eigen result at p).  The error maps
+    the growth-rate error through the local slope d lambda / d p.  Raises
+    NoThresholdError when lambda keeps one sign over the bracket.
+    """
+    from scipy.optimize import brentq
+
+    lo, hi = bracket
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise InputError(f"bracket {lo!r}:{hi!r} is not valid; allowed: finite lo < hi")
+    cache = {}
+    atol = 0.05 * rtol * max(abs(lo), abs(hi))  # lambda accuracy that gives rtol on p (slope ~ 1)
+
+    def lam(v):
+        r = growth_rate(make(v), rtol=rtol, atol=atol)
+        cache[v] = r
+        return r.growth_rate
+
+    flo, fhi = lam(lo), lam(hi)
+    if flo * fhi > 0:
+        sign = "negative (no flow)" if flo < 0 else "positive (flows)"
+        raise NoThresholdError(f"growth rate is {sign} over {name} in [{lo:g}, {hi:g}]: no threshold there")
+    root = brentq(lam, lo, hi, xtol=1e-15 * max(abs(lo), abs(hi)), rtol=4 * EPS)
+    r = cache.get(root) or growth_rate(make(root), rtol=rtol, atol=atol)
+    h = 1e-6 * max(abs(root), 1e-12)
+    slope = (lam(root + h) - lam(root - h)) / (2 * h)
+    if slope == 0 or not math.isfinite(slope):
+        raise ConvergenceError(f"growth rate is flat in {name} at {root:g}; the threshold is ill-defined")
+    err = (r.error_estimate + abs(r.growth_rate)) / abs(slope) + 4 * EPS * abs(root)
+    return root, err, r
