@@ -9,7 +9,6 @@ from collections.abc import Callable
 
 from ._base import Solve
 from .errors import ConvergenceError
-from .special import decay_exponent_target
 
 
 def spectral_threshold(
@@ -36,7 +35,7 @@ def spectral_threshold(
         U = cut(guess)
 
         def build(n, U=U):
-            return csolve(n, 0.0, U, 0, 0, 0, bc_wall, (1.0, 0.0), coeff_fn=coeffs, vectors=False)
+            return csolve(n, 0.0, U, coeffs, bc_wall, (1.0, 0.0), vectors=False)
 
         r = adaptive(build, "smallest_positive", rtol, what=f"{name} threshold")
         if r.value <= guess * (1.0 + 1e-6):
@@ -44,5 +43,3 @@ def spectral_threshold(
         guess = r.value * 1.05
     raise ConvergenceError(f"{name}: the domain cut did not settle for size {size:g}")
 
-
-GAMMA = decay_exponent_target()

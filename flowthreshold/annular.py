@@ -23,24 +23,22 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from ._base import Configuration, Solve
-from ._semi_infinite import GAMMA, spectral_threshold
+from ._semi_infinite import spectral_threshold
 from .errors import InputError
 from .materials import Material
-from .special import airy_zero, annular_cut
-
-EPS = 2.220446049250313e-16
+from .special import DECAY_EXPONENT, airy_zero, annular_cut
 
 
 def spectral(size: float, material: Material, bc: str, rtol: float) -> Solve:
+    import numpy as np
+
     P = size / material.A
     mu_s = material.mu_s
     P2 = P * P
     return spectral_threshold(
         "annular", size, bc, rtol, 1.5 * asymptotic(size, material, bc),
-        cut=lambda e: annular_cut(P, mu_s, mu_s + e, GAMMA),
+        cut=lambda e: annular_cut(P, mu_s, mu_s + e, DECAY_EXPONENT),
         coeffs=lambda u: (-1.0, 0.0, mu_s * P2 * np.expm1(2.0 * u), P2),
     )
 
@@ -50,7 +48,7 @@ def mp_closed(size: float, material: Material, bc: str, dps: int = 30) -> Solve:
     the spectral root.  Error estimate: bracket + 10^(4-dps) relative."""
     import mpmath as mp
 
-    from .special import mp_refine
+    from .special import mp_threshold
 
     start = spectral(size, material, bc, 1e-12)
     with mp.workdps(dps):
@@ -64,9 +62,7 @@ def mp_closed(size: float, material: Material, bc: str, dps: int = 30) -> Solve:
                 return mp.re(mp.besselk(nu - 1, x) + mp.besselk(nu + 1, x))
             return mp.re(mp.besselk(nu, x))
 
-        root, width = mp_refine(F, start.excess, start.error, dps)
-        e = float(root)
-    return Solve(e, float(width) + 10.0 ** (4 - dps) * e + 2 * EPS * e, "mpmath", dps)
+    return mp_threshold(F, start, dps)
 
 
 def solve(size: float, material: Material, bc: str, method: str, rtol: float, surface=None) -> Solve:
@@ -90,6 +86,8 @@ def asymptotic(size: float, material: Material, bc: str, surface=None) -> float:
 
 def field(r, mu_wall, size):
     """mu(r) = mu_w (R/r)^2."""
+    import numpy as np
+
     r = np.asarray(r, float)
     return mu_wall * (size / r) ** 2
 

@@ -26,19 +26,17 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from ._base import Configuration, Solve
 from .errors import ConvergenceError, InputError
 from .materials import Material
-from .special import airy_zero
+from .special import EPS, airy_zero
 
-EPS = 2.220446049250313e-16
-_GRID = np.geomspace(1e-3, 1e3, 284)  # ratio ~1.05
+_GRID = (1e-3, 1e3, 284)  # geometric scan of e / e_asymptotic, ratio ~1.05
 
 
 def _G(e, s: float, mu_s: float, bc: str):
     """Characteristic function divided by Bi'(s0), and the size of its terms."""
+    import numpy as np
     from scipy.special import airy, airye
 
     e = np.asarray(e, float)
@@ -58,11 +56,12 @@ def _G(e, s: float, mu_s: float, bc: str):
 
 
 def closed(size: float, material: Material, bc: str) -> Solve:
+    import numpy as np
     from scipy.optimize import brentq
 
     s = size / material.A
     mu_s = material.mu_s
-    grid = asymptotic(size, material, bc) * _GRID
+    grid = asymptotic(size, material, bc) * np.geomspace(*_GRID)
     g, _ = _G(grid, s, mu_s, bc)
     flips = np.nonzero(np.signbit(g[:-1]) != np.signbit(g[1:]))[0]
     if flips.size == 0 or not np.all(np.isfinite(g[: flips[0] + 2])):
@@ -84,13 +83,13 @@ def spectral(size: float, material: Material, bc: str, rtol: float) -> Solve:
     """Chebyshev collocation in y = (W/2 - x)/A (distance from the wall):
     -g'' + mu_s (y/H) g = e (1 - y/H) g, H = W/(2A), cut at the WKB point where
     the decay towards the centre has reached exp(-22) when that lies inside."""
-    from .special import decay_exponent_target
+    from .special import DECAY_EXPONENT
     from .stability.collocation import adaptive
     from .stability.collocation import solve as csolve
 
     H = 0.5 * size / material.A
     mu_s = material.mu_s
-    gam = decay_exponent_target()
+    gam = DECAY_EXPONENT
     bc_wall = (0.0, 1.0) if bc == "neumann" else (1.0, 0.0)
 
     def build_for(e_guess):
@@ -102,8 +101,7 @@ def spectral(size: float, material: Material, bc: str, rtol: float) -> Solve:
 
         def build(n):
             return csolve(
-                n, 0.0, Y, 0, 0, 0, bc_wall, (0.0, 1.0),
-                coeff_fn=lambda y: (-1.0, 0.0, mu_s * y / H, 1.0 - y / H), vectors=False,
+                n, 0.0, Y, lambda y: (-1.0, 0.0, mu_s * y / H, 1.0 - y / H), bc_wall, (0.0, 1.0), vectors=False
             )
 
         return build
@@ -125,7 +123,7 @@ def mp_closed(size: float, material: Material, bc: str, dps: int = 30) -> Solve:
     the final rounding to double."""
     import mpmath as mp
 
-    from .special import mp_refine
+    from .special import mp_threshold
 
     start = closed(size, material, bc)
     with mp.workdps(dps):
@@ -140,9 +138,7 @@ def mp_closed(size: float, material: Material, bc: str, dps: int = 30) -> Solve:
                 return a0p * mp.airybi(s1, 1) - b0p * mp.airyai(s1, 1)
             return a0p * mp.airybi(s1) - b0p * mp.airyai(s1)
 
-        root, width = mp_refine(F, start.excess, start.error, dps)
-        e = float(root)
-    return Solve(e, float(width) + 10.0 ** (4 - dps) * e + 2 * EPS * e, "mpmath", dps)
+    return mp_threshold(F, start, dps)
 
 
 def solve(size: float, material: Material, bc: str, method: str, rtol: float, surface=None) -> Solve:
@@ -168,6 +164,8 @@ def asymptotic(size: float, material: Material, bc: str, surface=None) -> float:
 
 def field(x, mu_wall, size):
     """mu(x) = mu_w |x| / (W/2)."""
+    import numpy as np
+
     return mu_wall * np.abs(np.asarray(x, float)) / (0.5 * size)
 
 

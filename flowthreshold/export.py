@@ -16,8 +16,6 @@ from .errors import InputError
 def _fmt(v) -> str:
     if v is None:
         return ""
-    if isinstance(v, bool):
-        return "yes" if v else "no"
     if isinstance(v, float):
         return repr(v)
     return str(v)

@@ -23,8 +23,7 @@ import math
 from ._base import Configuration, Solve
 from .errors import InputError
 from .materials import Material
-
-EPS = 2.220446049250313e-16
+from .special import EPS
 
 
 def wavenumber(bc: str, surface: str) -> float:

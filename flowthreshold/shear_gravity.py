@@ -24,18 +24,16 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from ._base import Configuration, Solve
-from ._semi_infinite import GAMMA, spectral_threshold
+from ._semi_infinite import spectral_threshold
 from .errors import InputError
 from .materials import Material
-from .special import airy_zero, shear_cut
-
-EPS = 2.220446049250313e-16
+from .special import DECAY_EXPONENT, airy_zero, shear_cut
 
 
 def spectral(size: float, material: Material, bc: str, rtol: float) -> Solve:
+    import numpy as np
+
     L = size / material.A
     mu_s = material.mu_s
     L2 = L * L
@@ -48,9 +46,9 @@ def spectral(size: float, material: Material, bc: str, rtol: float) -> Solve:
     # less round-off); the Neumann wall g_u = 0 becomes h_u + h/2 = 0.
     return spectral_threshold(
         "shear-gravity", size, bc, rtol, 1.3 * asymptotic(size, material, bc),
-        cut=lambda e: shear_cut(L, mu_s, mu_s + e, GAMMA),
+        cut=lambda e: shear_cut(L, mu_s, mu_s + e, DECAY_EXPONENT),
         coeffs=coeffs,
-        wall=(0.5, 1.0) if bc == "neumann" else (1.0, 0.0),
+        wall=(0.5, 1.0) if bc == "neumann" else None,
     )
 
 
@@ -59,7 +57,7 @@ def mp_closed(size: float, material: Material, bc: str, dps: int = 30) -> Solve:
     the spectral root.  Error estimate: bracket + 10^(4-dps) relative."""
     import mpmath as mp
 
-    from .special import mp_refine
+    from .special import mp_threshold
 
     start = spectral(size, material, bc, 1e-12)
     with mp.workdps(dps):
@@ -73,9 +71,7 @@ def mp_closed(size: float, material: Material, bc: str, dps: int = 30) -> Solve:
                 return (z0 / 2 - k) * mp.whitw(k, 0.5, z0) - mp.whitw(k + 1, 0.5, z0)
             return mp.whitw(k, 0.5, z0)
 
-        root, width = mp_refine(F, start.excess, start.error, dps)
-        e = float(root)
-    return Solve(e, float(width) + 10.0 ** (4 - dps) * e + 2 * EPS * e, "mpmath", dps)
+    return mp_threshold(F, start, dps)
 
 
 def solve(size: float, material: Material, bc: str, method: str, rtol: float, surface=None) -> Solve:
@@ -101,6 +97,8 @@ def asymptotic(size: float, material: Material, bc: str, surface=None) -> float:
 
 def field(z, mu_wall, size):
     """mu(z) = mu_w / (1 + z/l)."""
+    import numpy as np
+
     return mu_wall / (1.0 + np.asarray(z, float) / size)
 
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import math
 
+EPS = 2.220446049250313e-16
+
 # First zeros of Ai' and Ai (DLMF 9.9, table 9.9.1), absolute values.
 AIRY_AIP_ZERO1 = 1.0187929716474710890
 AIRY_AI_ZERO1 = 2.3381074104597670385
@@ -15,13 +17,10 @@ def airy_zero(bc: str) -> float:
     return AIRY_AIP_ZERO1 if bc == "neumann" else AIRY_AI_ZERO1
 
 
-def decay_exponent_target() -> float:
-    """WKB decay exponent at which a semi-infinite domain is truncated.
-
-    The eigenfunction there is exp(-22) ~ 3e-10 of its turning-point value; the
-    eigenvalue shift of the Dirichlet cut is of order the square, ~1e-19.
-    """
-    return 22.0
+DECAY_EXPONENT = 22.0
+"""WKB decay exponent at which a semi-infinite domain (or a decayed region) is
+truncated: the eigenfunction there is exp(-22) ~ 3e-10 of its turning-point
+value; the eigenvalue shift of the Dirichlet cut is of order the square, ~1e-19."""
 
 
 def annular_cut(P: float, mu_s: float, mu_w: float, gamma: float) -> float:
@@ -54,6 +53,17 @@ def shear_cut(L: float, mu_s: float, mu_w: float, gamma: float) -> float:
     th = brentq(f, 0.0, hi, xtol=1e-13 * hi)
     Z = (b / a) * math.cosh(th) ** 2
     return math.log(Z / L)
+
+
+def mp_threshold(F, start, dps: int):
+    """The Solve of an mpmath closed form F(excess), rooted next to ``start``
+    (a double-precision Solve).  Error estimate: the final bracket, plus
+    10^(4-dps) relative, plus two roundings to double."""
+    from ._base import Solve
+
+    root, width = mp_refine(F, start.excess, start.error, dps)
+    e = float(root)
+    return Solve(e, float(width) + 10.0 ** (4 - dps) * e + 2 * EPS * e, "mpmath", dps)
 
 
 def mp_refine(F, e0: float, err0: float, dps: int):

@@ -57,19 +57,16 @@ def solve(
     n: int,
     u0: float,
     u1: float,
-    a2: np.ndarray | float,
-    a1: np.ndarray | float,
-    a0: np.ndarray | float,
+    coeff_fn: Callable[[np.ndarray], tuple],
     bc0: tuple[float, float],
     bc1: tuple[float, float],
-    weight: np.ndarray | None = None,
-    coeff_fn: Callable[[np.ndarray], tuple] | None = None,
     vectors: bool = True,
 ) -> Discrete:
     """Discretise on ``n + 1`` points and return all eigenvalues.
 
-    ``coeff_fn(u) -> (a2, a1, a0, w)`` evaluated on the ascending grid takes
-    precedence over the array arguments (``w`` may be ``None``).
+    ``coeff_fn(u) -> (a2, a1, a0, w)`` is evaluated on the ascending grid; each
+    may be a scalar or an array, ``w`` may be ``None`` (unweighted problem).
+    ``bc0``/``bc1`` are (alpha, beta) of alpha g + beta g' = 0 at u0/u1.
     """
     import scipy.linalg as sla
 
@@ -82,8 +79,7 @@ def solve(
     u = u0 + half * (t + 1.0)
     Du = D / half
     D2u = D2 / half**2
-    if coeff_fn is not None:
-        a2, a1, a0, weight = coeff_fn(u)
+    a2, a1, a0, weight = coeff_fn(u)
     a2 = np.broadcast_to(np.asarray(a2, float), u.shape)
     a1 = np.broadcast_to(np.asarray(a1, float), u.shape)
     a0 = np.broadcast_to(np.asarray(a0, float), u.shape)

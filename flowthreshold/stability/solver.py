@@ -10,11 +10,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ConvergenceError, InputError, NoThresholdError
+from ..special import DECAY_EXPONENT as GAMMA
 from .collocation import EPS, SCHEDULE, pick
 from .collocation import solve as csolve
 from .problem import StabilityProblem
-
-GAMMA = 22.0  # WKB decay exponent at a truncated infinite end
 
 
 @dataclass(frozen=True)
@@ -85,8 +84,8 @@ class _Disc:
         return (-bc.k * J, 1.0)  # g_x = k g  <=>  g_u - k J g = 0
 
     def solve(self, n, vectors=False):
-        return csolve(n, self.u0, self.u1, 0, 0, 0, self.bc(self.p.bc_left, 0), self.bc(self.p.bc_right, 1),
-                      coeff_fn=self.coeffs, vectors=vectors)
+        return csolve(n, self.u0, self.u1, self.coeffs, self.bc(self.p.bc_left, 0), self.bc(self.p.bc_right, 1),
+                      vectors=vectors)
 
 
 def _initial_cut(p: StabilityProblem) -> float:
