@@ -59,6 +59,7 @@ def threshold(
     method: str = "auto",
     surface: str | None = None,
     rtol: float = 1e-12,
+    outer: float | None = None,
 ) -> ThresholdResult:
     """Flow threshold (mu_wall, or tan(theta) on the incline) of one configuration.
 
@@ -81,6 +82,11 @@ def threshold(
         Incline only: free-surface condition (default Neumann).
     rtol : float
         Relative tolerance on the excess for iterative routes (default 1e-12).
+    outer : float, optional
+        The finite DEM cell instead of the unbounded closed-form geometry:
+        outer wall radius R_o/d > R/d (annular) or layer depth/d (shear-gravity),
+        where the same wall condition ``bc`` holds.  Solved by the generic
+        eigen solver (``method`` auto or eigen).
 
     Returns
     -------
@@ -99,15 +105,33 @@ def threshold(
     if not isinstance(material, Material):
         raise InputError(f"material={material!r} is not a Material")
     bc, surface, rtol = _check_common(cfg, bc, surface, method, rtol)
-    s = cfg.solve(size, material, bc, method, rtol, surface)
+    if outer is None:
+        s = cfg.solve(size, material, bc, method, rtol, surface)
+    else:
+        s = _solve_outer(cfg, size, material, bc, method, rtol, outer)
     value = material.mu_s + s.excess
     if not (math.isfinite(value) and math.isfinite(s.error) and s.excess >= 0):
         raise ConvergenceError(f"{cfg.name}: no finite threshold at size={size:g}")
     return ThresholdResult(
         configuration=cfg.name, bc=bc, material=material, size=size, threshold=value, excess=s.excess,
         error_estimate=s.error, method=s.method, resolution=s.resolution, surface=surface,
-        warnings=_warnings(cfg, material, value),
+        warnings=_warnings(cfg, material, value), outer=outer,
     )
+
+
+def _solve_outer(cfg: Configuration, size, material, bc, method, rtol, outer):
+    from .stability.configs import solve_configuration
+
+    if cfg.name not in ("annular", "shear-gravity"):
+        raise InputError(f"outer applies to annular (outer radius) and shear-gravity (depth) only, not {cfg.name}")
+    what = "outer radius" if cfg.name == "annular" else "depth"
+    lo = size if cfg.name == "annular" else 0.0
+    outer = check_positive(what, outer)
+    if not outer > lo:
+        raise InputError(f"{what}={outer:g} is out of range; allowed: > {lo:g} (the inner radius R/d)")
+    if method not in ("auto", "eigen"):
+        raise InputError(f"method={method!r} does not take a finite {what}; allowed: auto, eigen")
+    return solve_configuration(cfg.name, size, material, bc, rtol, outer=outer)
 
 
 def critical_size(

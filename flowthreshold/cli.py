@@ -139,13 +139,22 @@ def threshold(
     A: AOpt = None,
     method: MethodOpt = Method.auto,
     rtol: RtolOpt = 1e-12,
+    outer_radius: Annotated[float | None, typer.Option(
+        "--outer-radius", help="Annular only: outer wall radius R_o/d (finite DEM cell; generic solver).")] = None,
+    depth: Annotated[float | None, typer.Option(
+        "--depth", help="Shear-gravity only: layer depth/d to a bottom wall (finite DEM cell; generic solver).")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
     """Flow threshold mu_wall (tan(theta_stop) for the incline) at one size."""
     from .api import threshold as _threshold
 
+    if outer_radius is not None and configuration is not Config.annular:
+        raise typer.BadParameter("--outer-radius applies to annular only", param_hint="--outer-radius")
+    if depth is not None and configuration is not Config.shear_gravity:
+        raise typer.BadParameter("--depth applies to shear-gravity only", param_hint="--depth")
     mat = _material(material, mu_s, A)
-    r = _threshold(configuration.value, size, mat, _val(bc), method.value, _val(surface), rtol)
+    outer = outer_radius if outer_radius is not None else depth
+    r = _threshold(configuration.value, size, mat, _val(bc), method.value, _val(surface), rtol, outer=outer)
     _warn(r.warnings)
     if as_json:
         print(json.dumps(r.to_dict()))
@@ -156,6 +165,8 @@ def threshold(
     head = f"{r.configuration}  {cfg.size_symbol}/d = {r.size:g}  bc = {r.bc}"
     if r.surface:
         head += f"  surface = {r.surface}"
+    if r.outer is not None:
+        head += f"  {'R_o' if r.configuration == 'annular' else 'depth'}/d = {r.outer:g}"
     print(f"{head}  ({mat.name}, {mat.law} law: mu_s = {mat.mu_s:g}, A = {mat.A:g})")
     print(f"  {cfg.wall_symbol} threshold = {_fmt(r.threshold, r.error_estimate)}")
     print(f"  excess over mu_s   = {_fmt(r.excess, r.error_estimate)}")
@@ -306,6 +317,142 @@ def compare(
         t.add_column(f"{n} ({loci[n].bc})", justify="right")
     for i, s in enumerate(loci[names[0]].sizes):
         t.add_row(f"{s:.6g}", *[f"{loci[n].thresholds[i]:.10f}" for n in names])
+    _console().print(t)
+
+
+class Geometry(str, Enum):
+    cartesian = "cartesian"
+    cylindrical = "cylindrical"
+    spherical = "spherical"
+
+
+def _floats(text: str, what: str) -> list[float]:
+    out = []
+    for part in text.split(","):
+        try:
+            out.append(float(part))
+        except ValueError:
+            raise typer.BadParameter(f"{part.strip()!r} is not a number; allowed: comma-separated numbers",
+                                     param_hint=what) from None
+    return out
+
+
+@app.command()
+def eigen(
+    field: Annotated[str | None, typer.Option("--field", help="mu(x) expression, e.g. 'mu_w/(1 + x/23.5)'.")] = None,
+    field_csv: Annotated[str | None, typer.Option("--field-csv", help="CSV profile with columns x, mu.")] = None,
+    domain: Annotated[str | None, typer.Option(
+        "--domain", help="a:b in grain diameters; b may be inf (default for a CSV: its x range).")] = None,
+    geometry: Annotated[Geometry, typer.Option("--geometry", help="Laplacian: g'' (+ m g'/x).")] = Geometry.cartesian,
+    bc_left: Annotated[str, typer.Option("--bc-left", help="neumann, dirichlet or robin:k (g' = k g).")] = "neumann",
+    bc_right: Annotated[str | None, typer.Option(
+        "--bc-right", help="neumann, dirichlet, robin:k, or decay (infinite end; the default there).")] = None,
+    param: Annotated[list[str] | None, typer.Option("--param", help="Parameter value name=value (repeatable).")] = None,
+    threshold_in: Annotated[str | None, typer.Option(
+        "--threshold-in", help="Find the value of this parameter where the growth rate is 0.")] = None,
+    bracket: Annotated[str | None, typer.Option(
+        "--bracket", help="lo:hi for --threshold-in when mu is not affine in it (root finding).")] = None,
+    breakpoints: Annotated[str | None, typer.Option(
+        "--breakpoints", help="Extra kinks of the field, comma-separated (abs/min/max kinks are found).")] = None,
+    singular_point: Annotated[float | None, typer.Option(
+        "--singular-point", help="Singularity x0 < a of the field just outside the domain (log map).")] = None,
+    material: MaterialOpt = "disks",
+    mu_s: MuSOpt = None,
+    A: AOpt = None,
+    rtol: Annotated[float, typer.Option("--rtol", help="Relative tolerance.")] = 1e-10,
+    eigs: Annotated[int, typer.Option("--eigs", min=1, max=50, help="How many leading eigenvalues to report.")] = 1,
+    csv: Annotated[str | None, typer.Option("--csv", help="Write the eigenfunction (x, g) as CSV; '-' stdout.")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Generic linear stability of any mu-field: growth rate, eigenfunction, threshold."""
+    from .export import check_writable, write_csv
+    from .stability.study import eigen_study, parse_bc, parse_params, parse_range
+
+    mat = _material(material, mu_s, A)
+    if csv is not None:
+        check_writable(csv)
+    r = eigen_study(
+        field=field, field_csv=field_csv, domain=None if domain is None else parse_range(domain),
+        geometry=geometry.value, bc_left=parse_bc(bc_left), bc_right=None if bc_right is None else parse_bc(bc_right),
+        params=parse_params(param or []), threshold_in=threshold_in,
+        bracket=None if bracket is None else parse_range(bracket, "bracket"),
+        breakpoints=() if breakpoints is None else _floats(breakpoints, "--breakpoints"),
+        singular_point=singular_point, material=mat, rtol=rtol, n_eigs=eigs,
+    )
+    if csv is not None:
+        write_csv(csv, ("x", "g"), zip(r.x.tolist(), r.eigenfunction.tolist(), strict=True))
+    if as_json:
+        print(json.dumps(r.to_dict()))
+        return
+    if threshold_in is not None:
+        print(f"threshold {r.parameter} = {_fmt(r.value, r.error_estimate)}")
+        print(f"  method = {r.method}, n = {r.resolution}, domain used {r.domain_used[0]:g}:{r.domain_used[1]:.6g}")
+    else:
+        print(f"growth rate lambda = {r.growth_rate:.15g} ± {r.error_estimate:.1e}   "
+              f"({'flows' if r.growth_rate > 0 else 'no flow'})")
+        if eigs > 1:
+            print("  eigenvalues = " + ", ".join(f"{v:.12g}" for v in r.eigenvalues))
+        print(f"  n = {r.resolution}, domain used {r.domain_used[0]:g}:{r.domain_used[1]:.6g}")
+    print(f"  {r.message}")
+
+
+def _grid(text: str, what: str):
+    """a:b:n -> n evenly spaced values; or a comma-separated list."""
+    import numpy as np
+
+    if ":" in text:
+        parts = text.split(":")
+        if len(parts) != 3:
+            raise typer.BadParameter(f"{text!r} is not of the form a:b:n or a list", param_hint=what)
+        a, b = _floats(parts[0], what)[0], _floats(parts[1], what)[0]
+        try:
+            n = int(parts[2])
+        except ValueError:
+            raise typer.BadParameter(f"point count {parts[2]!r} is not an integer", param_hint=what) from None
+        if not (2 <= n <= 2000 and a < b):
+            raise typer.BadParameter(f"{text!r} is out of range; allowed: a < b and 2 <= n <= 2000", param_hint=what)
+        return np.linspace(a, b, n)
+    return np.array(_floats(text, what))
+
+
+@app.command()
+def phase(
+    configuration: Annotated[Config, typer.Argument(help="Flow configuration.")],
+    mu_wall: Annotated[str, typer.Option(
+        "--mu-wall", help="mu_wall (tan(theta) on the incline) values: a:b:n or a list.")] = "0.28:0.5:45",
+    size: Annotated[str, typer.Option("--size", help="Sizes: a:b:n or a list.")] = "5:200:40",
+    bc: BCOpt = None,
+    surface: SurfOpt = None,
+    material: MaterialOpt = "disks",
+    mu_s: MuSOpt = None,
+    A: AOpt = None,
+    rtol: Annotated[float, typer.Option("--rtol", help="Tolerance on the growth rate.")] = 1e-8,
+    csv: CsvOpt = None,
+    quiet: QuietOpt = False,
+) -> None:
+    """Phase diagram as a growth-rate grid: flow / no flow at each (size, mu_wall)."""
+    from .export import check_writable
+    from .loci import phase as _phase
+
+    mat = _material(material, mu_s, A)
+    mws, sizes = _grid(mu_wall, "--mu-wall"), _grid(size, "--size")
+    if csv is not None:
+        check_writable(csv)
+    with _Progress(f"{configuration.value} phase grid", quiet) as prog:
+        P = _phase(configuration.value, mws, sizes, mat, _val(bc), _val(surface), rtol, progress=prog)
+    if csv is not None:
+        P.to_csv(csv)
+        if csv != "-" and not quiet:
+            print(f"wrote {P.growth_rate.size} rows to {csv}", file=sys.stderr)
+        return
+    from rich.table import Table
+
+    t = Table(title=f"{P.configuration} (bc {P.bc}): flows where lambda > 0 ('#'), no flow '.'")
+    t.add_column("size/d", justify="right")
+    t.add_column("threshold", justify="right")
+    t.add_column(f"mu_wall {mws[0]:g} .. {mws[-1]:g}")
+    for i, s in enumerate(P.sizes):
+        t.add_row(f"{s:.6g}", f"{P.thresholds[i]:.6f}", "".join("#" if f else "." for f in P.flows[i]))
     _console().print(t)
 
 

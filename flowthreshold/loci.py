@@ -133,3 +133,94 @@ def compare(
             progress(done[0], total)
 
     return {name: locus(name, sizes, material, rtol=rtol, progress=step) for name in CONFIGURATIONS}
+
+
+PHASE_COLUMNS = (
+    "configuration", "bc", "surface", "material", "mu_s", "A", "size", "mu_wall", "growth_rate", "growth_rate_error",
+    "flows", "threshold", "resolution",
+)
+
+
+@dataclass(frozen=True)
+class PhaseGrid:
+    """Growth rate lambda on a (size, mu_wall) grid: flow where lambda > 0.
+
+    ``growth_rate[i, j]`` is at ``sizes[i]``, ``mu_walls[j]`` (generic solver);
+    ``thresholds[i]`` is the threshold at ``sizes[i]`` (default route), so the
+    sign of lambda can be read against it."""
+
+    configuration: str
+    bc: str
+    material: Material
+    surface: str | None
+    sizes: np.ndarray
+    mu_walls: np.ndarray
+    growth_rate: np.ndarray
+    growth_rate_error: np.ndarray
+    resolution: np.ndarray
+    thresholds: np.ndarray
+
+    @property
+    def flows(self) -> np.ndarray:
+        return self.growth_rate > 0
+
+    def rows(self):
+        m = self.material
+        for i, s in enumerate(self.sizes):
+            for j, mw in enumerate(self.mu_walls):
+                yield [self.configuration, self.bc, self.surface, m.name, m.mu_s, m.A, float(s), float(mw),
+                       float(self.growth_rate[i, j]), float(self.growth_rate_error[i, j]),
+                       bool(self.growth_rate[i, j] > 0), float(self.thresholds[i]), int(self.resolution[i, j])]
+
+    def to_csv(self, path) -> None:
+        """One row per grid point (long format: pandas reads it as is)."""
+        from .export import write_csv
+
+        write_csv(path, PHASE_COLUMNS, self.rows())
+
+
+def phase(
+    configuration: str,
+    mu_walls: Sequence[float] | np.ndarray,
+    sizes: Sequence[float] | np.ndarray,
+    material: Material = DISKS,
+    bc: str | None = None,
+    surface: str | None = None,
+    rtol: float = 1e-8,
+    progress: Progress | None = None,
+) -> PhaseGrid:
+    """Growth rate of g = 0 at every (size, mu_wall) (generic solver), with the
+    threshold locus beside it.  ``rtol`` is on lambda relative to the size of
+    the operator's terms."""
+    from .stability.configs import problem_for
+    from .stability.solver import growth_rate
+
+    cfg = get_configuration(configuration)
+    sizes = np.atleast_1d(np.asarray(sizes, float))
+    mws = np.atleast_1d(np.asarray(mu_walls, float))
+    if sizes.size == 0 or mws.size == 0:
+        raise InputError("the phase grid is empty; allowed: one or more sizes and mu_wall values")
+    for s in sizes:
+        check_positive("size", s)
+    for mw in mws:
+        check_positive("mu_wall", mw)
+        if material.law == "jop" and mw >= material.mu_2:
+            raise InputError(f"mu_wall={mw:g} is out of range; allowed: < mu_2={material.mu_2:g} (Jop law)")
+    first = threshold(cfg.name, float(sizes[0]), material, bc, "auto", surface)
+    bc, surface = first.bc, first.surface
+    lam = np.empty((sizes.size, mws.size))
+    err = np.empty_like(lam)
+    res = np.empty(lam.shape, int)
+    thr = np.empty(sizes.size)
+    total, done = lam.size, 0
+    for i, s in enumerate(sizes):
+        thr[i] = threshold(cfg.name, float(s), material, bc, "auto", surface).threshold
+        for j, mw in enumerate(mws):
+            r = growth_rate(problem_for(cfg.name, float(s), float(mw), material, bc, surface), rtol=rtol)
+            lam[i, j], err[i, j], res[i, j] = r.growth_rate, r.error_estimate, r.resolution
+            done += 1
+            if progress is not None:
+                progress(done, total)
+    for a in (sizes, mws, lam, err, res, thr):
+        a.setflags(write=False)
+    return PhaseGrid(cfg.name, bc, material, surface, sizes, mws, lam, err, res, thr)

@@ -8,6 +8,14 @@ from dataclasses import dataclass, field
 from .materials import Material
 
 
+def _head(r) -> dict:
+    m = r.material
+    d = {"configuration": r.configuration, "bc": r.bc, "material": m.name, "law": m.law, "mu_s": m.mu_s, "A": m.A}
+    if m.law == "jop":
+        d["mu_2"] = m.mu_2
+    return d
+
+
 @dataclass(frozen=True)
 class ThresholdResult:
     """A flow threshold mu_wall (or tan(theta) on the incline) for one size.
@@ -39,6 +47,9 @@ class ThresholdResult:
         Collocation degree (spectral/eigen) or mpmath digits; None otherwise.
     warnings : tuple of str
         Non-fatal remarks (e.g. threshold outside the law's validated range).
+    outer : float or None
+        Annular: outer wall radius R_o/d; shear-gravity: layer depth/d (the
+        finite DEM cell, generic solver); None for the unbounded closed form.
     """
 
     configuration: str
@@ -52,6 +63,7 @@ class ThresholdResult:
     resolution: int | None = None
     surface: str | None = None
     warnings: tuple[str, ...] = field(default=())
+    outer: float | None = None
 
     @property
     def value(self) -> float:
@@ -77,26 +89,13 @@ class ThresholdResult:
         return math.degrees(self.error_estimate / (1.0 + self.threshold**2))
 
     def to_dict(self) -> dict:
-        d = {
-            "configuration": self.configuration,
-            "bc": self.bc,
-            "material": self.material.name,
-            "law": self.material.law,
-            "mu_s": self.material.mu_s,
-            "A": self.material.A,
-            "size": self.size,
-            "threshold": self.threshold,
-            "excess": self.excess,
-            "error_estimate": self.error_estimate,
-            "method": self.method,
-            "resolution": self.resolution,
-        }
+        d = _head(self)
+        d.update(size=self.size, threshold=self.threshold, excess=self.excess, error_estimate=self.error_estimate,
+                 method=self.method, resolution=self.resolution)
         if self.configuration == "incline":
-            d["surface"] = self.surface
-            d["theta_deg"] = self.theta_deg
-            d["theta_deg_error"] = self.theta_deg_error
-        if self.material.law == "jop":
-            d["mu_2"] = self.material.mu_2
+            d.update(surface=self.surface, theta_deg=self.theta_deg, theta_deg_error=self.theta_deg_error)
+        if self.outer is not None:
+            d["outer"] = self.outer
         d["warnings"] = list(self.warnings)
         return d
 
@@ -122,20 +121,9 @@ class CriticalSizeResult:
     warnings: tuple[str, ...] = field(default=())
 
     def to_dict(self) -> dict:
-        d = {
-            "configuration": self.configuration,
-            "bc": self.bc,
-            "material": self.material.name,
-            "law": self.material.law,
-            "mu_s": self.material.mu_s,
-            "A": self.material.A,
-            "mu_wall": self.mu_wall,
-            "size": self.size,
-            "error_estimate": self.error_estimate,
-            "method": self.method,
-        }
+        d = _head(self)
+        d.update(mu_wall=self.mu_wall, size=self.size, error_estimate=self.error_estimate, method=self.method)
         if self.configuration == "incline":
-            d["surface"] = self.surface
-            d["theta_deg"] = math.degrees(math.atan(self.mu_wall))
+            d.update(surface=self.surface, theta_deg=math.degrees(math.atan(self.mu_wall)))
         d["warnings"] = list(self.warnings)
         return d

@@ -53,6 +53,13 @@ class Discrete:
     vectors: np.ndarray  # eigenvectors on the full grid (boundary values restored)
 
 
+def _element(n: int, u0: float, u1: float):
+    """Ascending Chebyshev nodes on [u0, u1] and the derivative matrices there."""
+    t, D, D2 = cheb(n)
+    half = 0.5 * (u1 - u0)
+    return u0 + half * (t[::-1] + 1.0), D[::-1, ::-1] / half, D2[::-1, ::-1] / half**2
+
+
 def solve(
     n: int,
     u0: float,
@@ -61,37 +68,48 @@ def solve(
     bc0: tuple[float, float],
     bc1: tuple[float, float],
     vectors: bool = True,
+    breaks: tuple[float, ...] = (),
 ) -> Discrete:
-    """Discretise on ``n + 1`` points and return all eigenvalues.
+    """Discretise on ``n + 1`` points per element and return all eigenvalues.
 
     ``coeff_fn(u) -> (a2, a1, a0, w)`` is evaluated on the ascending grid; each
     may be a scalar or an array, ``w`` may be ``None`` (unweighted problem).
     ``bc0``/``bc1`` are (alpha, beta) of alpha g + beta g' = 0 at u0/u1.
+    ``breaks`` (ascending, inside (u0, u1)) split the interval into elements,
+    each with its own Chebyshev grid, joined by continuity of g and g': a
+    field with kinks at the breaks keeps spectral convergence in each element.
     """
     import scipy.linalg as sla
 
-    t, D, D2 = cheb(n)
-    # ascending order in u: reverse the Chebyshev ordering
-    t = t[::-1]
-    D = D[::-1, ::-1]
-    D2 = D2[::-1, ::-1]
-    half = 0.5 * (u1 - u0)
-    u = u0 + half * (t + 1.0)
-    Du = D / half
-    D2u = D2 / half**2
+    edges = (u0, *breaks, u1)
+    K = len(edges) - 1
+    m = n + 1
+    N = K * m
+    parts = [_element(n, edges[k], edges[k + 1]) for k in range(K)]
+    u = np.concatenate([p[0] for p in parts])
     a2, a1, a0, weight = coeff_fn(u)
     a2 = np.broadcast_to(np.asarray(a2, float), u.shape)
     a1 = np.broadcast_to(np.asarray(a1, float), u.shape)
     a0 = np.broadcast_to(np.asarray(a0, float), u.shape)
-    L = a2[:, None] * D2u + a1[:, None] * Du + np.diag(a0)
-    # boundary rows: alpha g + beta g' = 0 at u0 (index 0) and u1 (index n)
-    B = np.empty((2, n + 1))
-    B[0] = bc0[1] * Du[0]
+    L = np.zeros((N, N))
+    Dg = np.zeros((N, N))  # block-diagonal first derivative, for the joining rows
+    for k, (_, Du, D2u) in enumerate(parts):
+        s = slice(k * m, (k + 1) * m)
+        L[s, s] = a2[s, None] * D2u + a1[s, None] * Du
+        Dg[s, s] = Du
+    L[np.arange(N), np.arange(N)] += a0
+    # rows eliminated: a condition at each outer end, continuity of g and g' at each join
+    bnd = np.array([i for k in range(K) for i in (k * m, k * m + n)])
+    B = np.zeros((2 * K, N))
+    B[0] = bc0[1] * Dg[0]
     B[0, 0] += bc0[0]
-    B[1] = bc1[1] * Du[n]
-    B[1, n] += bc1[0]
-    bnd = np.array([0, n])
-    inner = np.arange(1, n)
+    for k in range(1, K):
+        r, q = k * m - 1, k * m  # right end of element k-1, left end of element k
+        B[2 * k - 1, r], B[2 * k - 1, q] = 1.0, -1.0
+        B[2 * k] = Dg[r] - Dg[q]
+    B[-1] = bc1[1] * Dg[N - 1]
+    B[-1, N - 1] += bc1[0]
+    inner = np.setdiff1d(np.arange(N), bnd)
     T = -np.linalg.solve(B[:, bnd], B[:, inner])  # boundary values = T @ interior
     M = L[np.ix_(inner, inner)] + L[np.ix_(inner, bnd)] @ T
     if weight is not None:
@@ -101,15 +119,19 @@ def solve(
         M = np.linalg.solve(M, np.diag(w))
     if vectors:
         vals, vecs = sla.eig(M, check_finite=False, overwrite_a=True)
-        full = np.empty((n + 1, vecs.shape[1]), dtype=vecs.dtype)
+        full = np.empty((N, vecs.shape[1]), dtype=vecs.dtype)
         full[inner] = vecs
         full[bnd] = T @ vecs
     else:
         vals = sla.eigvals(M, check_finite=False, overwrite_a=True)
-        full = np.empty((n + 1, 0))
+        full = np.empty((N, 0))
     if weight is not None:
         with np.errstate(divide="ignore", invalid="ignore"):
             vals = np.where(vals != 0, 1.0 / vals, np.inf)
+    if K > 1:  # drop the duplicated join nodes from what is returned
+        keep = np.ones(N, bool)
+        keep[[k * m for k in range(1, K)]] = False
+        u, full = u[keep], full[keep]
     return Discrete(u=u, values=vals, vectors=full)
 
 

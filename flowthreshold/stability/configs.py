@@ -9,11 +9,16 @@ import math
 from .._base import Solve
 from ..materials import Material
 from .problem import StabilityProblem
-from .solver import threshold_in
+from .threshold import affine_threshold, threshold_in
 
 
 def problem_for(name: str, size: float, mu_wall: float, material: Material, bc: str,
                 surface: str | None = None, outer: float | None = None) -> StabilityProblem:
+    """The configuration as a StabilityProblem at wall stress ratio ``mu_wall``.
+
+    ``outer`` closes the unbounded direction with a second wall at that
+    distance (outer radius R_o of the annular cell, depth of the shear layer),
+    where the same wall condition ``bc`` holds."""
     from ..api import get_configuration
 
     cfg = get_configuration(name)
@@ -25,7 +30,7 @@ def problem_for(name: str, size: float, mu_wall: float, material: Material, bc: 
         return StabilityProblem(f, (a, b), material, "cartesian", surface or "neumann", bc)
     if name == "chute":  # centre line (symmetry, left) to the wall (right)
         return StabilityProblem(f, (a, b), material, "cartesian", "neumann", bc)
-    right = "decay" if math.isinf(b) else "neumann"
+    right = "decay" if math.isinf(b) else bc
     if name == "annular":
         return StabilityProblem(f, (a, b), material, "cylindrical", bc, right)
     return StabilityProblem(f, (a, b), material, "cartesian", bc, right, singular_point=-size)
@@ -33,16 +38,23 @@ def problem_for(name: str, size: float, mu_wall: float, material: Material, bc: 
 
 def solve_configuration(name: str, size: float, material: Material, bc: str, rtol: float,
                         surface: str | None = None, outer: float | None = None) -> Solve:
+    """Threshold excess through the generic solver.  Linear law: the field is
+    mu_wall f(x), so with mu_wall = mu_s + e the pencil
+    (A^2 lap + mu_s (f - 1)) g = e (-f) g gives the excess e itself (no
+    cancellation at large sizes).  Jop law: Brent on lambda(e) = 0."""
     from ..api import get_configuration
 
     cfg = get_configuration(name)
     rtol = max(rtol, 1e-11)
     e_as = cfg.asymptotic(size, material, bc, surface)
-    if e_as == 0.0:  # incline with Neumann at both ends: no size effect
+    if e_as == 0.0 and outer is None:  # incline with Neumann at both ends: no size effect
         return Solve(0.0, 0.0, "eigen", None)
-    lo, hi = 0.05 * e_as, 5.0 * e_as
-    if material.law == "jop":
-        hi = min(hi, 0.999 * (material.mu_2 - material.mu_s))
-    mk = lambda e: problem_for(name, size, material.mu_s + e, material, bc, surface, outer)  # noqa: E731
-    e, err, r = threshold_in(mk, (lo, hi), rtol=rtol, name="excess")
-    return Solve(float(e), float(err), "eigen", r.resolution)
+    if material.law == "linear":
+        shape = lambda x: cfg.field(x, 1.0, size)  # noqa: E731
+        base = problem_for(name, size, material.mu_s, material, bc, surface, outer)
+        r = affine_threshold(base, shape, rtol=rtol, name="excess", guess=1.5 * e_as)
+    else:
+        lo, hi = 0.05 * e_as, min(5.0 * e_as, 0.999 * (material.mu_2 - material.mu_s))
+        mk = lambda e: problem_for(name, size, material.mu_s + e, material, bc, surface, outer)  # noqa: E731
+        r = threshold_in(mk, (lo, hi), rtol=rtol, name="excess")
+    return Solve(float(r.value), float(r.error_estimate), "eigen", r.resolution)

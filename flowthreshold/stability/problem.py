@@ -51,6 +51,11 @@ class StabilityProblem:
     geometry : {"cartesian", "cylindrical", "spherical"}
         Laplacian g'' + (m/x) g' with m = 0, 1, 2.
     bc_left, bc_right : BC or str
+    breakpoints : tuple of float, optional
+        Points inside the domain where the field has a kink or a jump in a
+        derivative (e.g. 0 for mu ~ |x|); the solver then joins one Chebyshev
+        element per piece (continuity of g and g'), which keeps spectral
+        convergence.  Without them a kink converges like n^-2.
     singular_point : float, optional
         Location x0 < a of a singularity of the field just outside the domain
         (e.g. -l for mu_w/(1 + x/l)); the solver then uses the map
@@ -65,6 +70,7 @@ class StabilityProblem:
     bc_left: BC | str = "neumann"
     bc_right: BC | str = "neumann"
     singular_point: float | None = None
+    breakpoints: tuple[float, ...] = ()
     m: int = field(init=False)
 
     def __post_init__(self):
@@ -90,6 +96,11 @@ class StabilityProblem:
             raise InputError(f"bc_left={left.kind} at r=0 in {self.geometry} geometry; allowed: neumann (regularity)")
         if self.singular_point is not None and not self.singular_point < a:
             raise InputError(f"singular_point={self.singular_point!r} is out of range; allowed: < a={a:g}")
+        bps = tuple(sorted({float(x) for x in self.breakpoints}))
+        for x in bps:
+            if not a < x < b:
+                raise InputError(f"breakpoint {x:g} is out of range; allowed: inside the domain {a:g}:{b:g}")
+        object.__setattr__(self, "breakpoints", bps)
         object.__setattr__(self, "bc_left", left)
         object.__setattr__(self, "bc_right", right)
         if not callable(self.field):
@@ -99,8 +110,11 @@ class StabilityProblem:
         mu = np.asarray(self.field(x), float)
         if mu.shape != np.shape(x):
             mu = np.broadcast_to(mu, np.shape(x)).astype(float)
-        if not np.all(np.isfinite(mu)):
-            raise InputError("the field mu(x) is not finite everywhere on the domain")
+        bad = ~np.isfinite(mu)
+        if np.any(bad):
+            k = int(np.argmax(bad))
+            raise InputError(f"the field mu(x) is not finite at x={np.ravel(x)[k]:.6g} (value {np.ravel(mu)[k]}); "
+                             "allowed: a finite field on the whole domain")
         if self.material.law == "jop" and np.any(mu >= self.material.mu_2):
             raise InputError(f"the field reaches mu_2={self.material.mu_2:g}, where the Jop law is undefined")
         return self.material.source(mu)

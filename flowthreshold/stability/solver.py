@@ -9,9 +9,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConvergenceError, InputError, NoThresholdError
+from ..errors import ConvergenceError, InputError
 from ..special import DECAY_EXPONENT as GAMMA
-from .collocation import EPS, SCHEDULE, pick
+from .collocation import EPS, SCHEDULE
 from .collocation import solve as csolve
 from .problem import StabilityProblem
 
@@ -37,28 +37,41 @@ class EigenResult:
     converged: bool
     message: str
 
+    def to_dict(self) -> dict:
+        return {
+            "growth_rate": self.growth_rate, "error_estimate": self.error_estimate,
+            "flows": self.growth_rate > 0, "eigenvalues": list(self.eigenvalues), "resolution": self.resolution,
+            "domain_used": list(self.domain_used), "converged": self.converged, "message": self.message,
+        }
+
 
 class _Disc:
-    """Map and coefficients of one problem on one (possibly truncated) domain."""
+    """Map and coefficients of one problem on one (possibly truncated) domain.
 
-    def __init__(self, p: StabilityProblem, X: float):
+    ``weight`` (a callable of x, or None) turns the problem into the pencil
+    A^2 lap g + S g = sigma (-weight) g of a threshold along a parameter."""
+
+    def __init__(self, p: StabilityProblem, X: float, weight: Callable | None = None):
         self.p = p
+        self.weight = weight
         a = p.domain[0]
-        A2 = p.material.A ** 2
         x0 = p.singular_point
         if x0 is None and p.m and a > 0:
             x0 = 0.0
         self.x0 = x0
         if x0 is not None:  # x = x0 + (a - x0) e^u
-            self.u0, self.u1 = 0.0, math.log((X - x0) / (a - x0))
             c = a - x0
+            self.u0, self.u1 = 0.0, math.log((X - x0) / c)
             self.x = lambda u: x0 + c * np.exp(u)
             self.dx = lambda u: c * np.exp(u)
+            to_u = lambda x: math.log((x - x0) / c)  # noqa: E731
         else:
             self.u0, self.u1 = a, X
             self.x = lambda u: u
             self.dx = lambda u: np.ones_like(u)
-        self.A2 = A2
+            to_u = float
+        self.breaks = tuple(to_u(x) for x in p.breakpoints if x < X)
+        self.A2 = p.material.A ** 2
 
     def coeffs(self, u):
         x = self.x(u)
@@ -72,7 +85,8 @@ class _Disc:
         else:
             a2 = np.full_like(u, self.A2)
             a1 = self.A2 * mx
-        return a2, a1, self.p.source(x), None
+        w = None if self.weight is None else -np.asarray(self.weight(x), float)
+        return a2, a1, self.p.source(x), w
 
     def bc(self, bc, end):
         if bc.kind == "neumann":
@@ -85,7 +99,14 @@ class _Disc:
 
     def solve(self, n, vectors=False):
         return csolve(n, self.u0, self.u1, self.coeffs, self.bc(self.p.bc_left, 0), self.bc(self.p.bc_right, 1),
-                      vectors=vectors)
+                      vectors=vectors, breaks=self.breaks)
+
+    def schedule(self):
+        """Resolutions per element: fewer points each when there are many elements."""
+        k = len(self.breaks) + 1
+        if k <= 4:
+            return SCHEDULE
+        return tuple(n for n in (8, 12, 16, 24, 32, 48, 64) if k * (n + 1) <= 1200) or (8, 12)
 
 
 def _initial_cut(p: StabilityProblem) -> float:
@@ -140,73 +161,60 @@ def _adaptive_growth(p: StabilityProblem, X: float, rtol: float, n_eigs: int, at
     span = (X - p.domain[0]) if disc.x0 is None else (X - disc.x0)
     scale = max(float(np.max(np.abs(probe))), p.material.A ** 2 / span**2, 1e-300)
     prev = None
-    for n in SCHEDULE:
+    for n in disc.schedule():
         d = disc.solve(n, vectors=True)
-        i = pick(d.values, "largest")
-        if i < 0:
-            continue
-        lam = float(d.values[i].real)
         if prev is not None:
-            plam, pn, pd, pi = prev
-            floor = EPS * pn * pn * scale
-            err = max(2 * abs(lam - plam), floor)
-            # converged: within tolerance, or down to the round-off floor (the
-            # error estimate then says what was attained)
-            if err <= (atol if atol is not None else rtol * max(abs(plam), scale)) or err == floor:
-                return _result(pd, pi, plam, err, pn, disc, (p.domain[0], X), n_eigs)
-        prev = (lam, n, d, i)
+            pn, pd = prev
+            i, j = _persistent_top(pd.values, d.values, scale)
+            if i >= 0:
+                plam, lam = float(pd.values[i].real), float(d.values[j].real)
+                floor = EPS * pn * pn * scale
+                err = max(2 * abs(lam - plam), floor)
+                # converged: within tolerance, or down to the round-off floor (the
+                # error estimate then says what was attained)
+                if err <= (atol if atol is not None else rtol * max(abs(plam), scale)) or err == floor:
+                    return _result(pd, i, plam, err, pn, disc, (p.domain[0], X), n_eigs, d.values, scale)
+        prev = (n, d)
     tol = f"atol={atol:.1e}" if atol is not None else f"rtol={rtol:.1e}"
-    raise ConvergenceError(f"growth rate did not converge to {tol} by n={SCHEDULE[-1]}")
+    raise ConvergenceError(f"growth rate did not converge to {tol} by n={disc.schedule()[-1]} per element")
 
 
-def _result(d, i, lam, err, n, disc, dom, n_eigs) -> EigenResult:
+DRIFT = 1e-4  # relative (to the operator scale) change beyond which a mode counts as spurious
+
+
+def _real(values: np.ndarray) -> np.ndarray:
+    return np.isfinite(values) & (np.abs(values.imag) <= 1e-8 * np.maximum(1.0, np.abs(values.real)))
+
+
+def _persistent_top(coarse: np.ndarray, fine: np.ndarray, scale: float) -> tuple[int, int]:
+    """Largest real eigenvalue of the coarse solve that the fine solve repeats
+    to within DRIFT * scale (eigentools' two-resolution test; a mode of the
+    discretisation, not of the operator, moves between resolutions), and the
+    index of its partner in the fine solve; (-1, -1) if none."""
+    rc, rf = _real(coarse), _real(fine)
+    if not rf.any():
+        return -1, -1
+    fv = fine.real.copy()
+    fv[~rf] = np.nan
+    for i in np.argsort(np.where(rc, -coarse.real, np.inf)):
+        if not rc[i]:
+            break
+        j = int(np.nanargmin(np.abs(fv - coarse[i].real)))
+        if abs(fv[j] - coarse[i].real) <= DRIFT * scale:
+            return int(i), j
+    return -1, -1
+
+
+def _result(d, i, lam, err, n, disc, dom, n_eigs, fine, scale) -> EigenResult:
     g = d.vectors[:, i].real
     k = np.argmax(np.abs(g))
     g = g / g[k]
     v = d.values
-    real = np.isfinite(v) & (np.abs(v.imag) < 1e-8 * np.maximum(1, np.abs(v.real)))
-    vals = np.sort(v[real].real)[::-1]
+    fv = fine.real[_real(fine)]
+    vals = np.sort([x.real for x in v[_real(v)]
+                    if x.real <= lam and np.min(np.abs(fv - x.real)) <= DRIFT * scale])[::-1]
     x = disc.x(d.u)
     for arr in (x, g):
         arr.setflags(write=False)
     return EigenResult(lam, err, tuple(float(v) for v in vals[:n_eigs]), x, g, n, dom, True,
                        f"converged at n={n}")
-
-
-def threshold_in(
-    make: Callable[[float], StabilityProblem],
-    bracket: tuple[float, float],
-    rtol: float = 1e-10,
-    name: str = "p",
-) -> tuple[float, float, EigenResult]:
-    """Root of lambda(p) = 0 for a family ``make(p)`` in ``bracket``.
-
-    Returns (p, error estimate of p, the eigen result at p).  The error maps
-    the growth-rate error through the local slope d lambda / d p.  Raises
-    NoThresholdError when lambda keeps one sign over the bracket.
-    """
-    from scipy.optimize import brentq
-
-    lo, hi = bracket
-    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-        raise InputError(f"bracket {lo!r}:{hi!r} is not valid; allowed: finite lo < hi")
-    cache = {}
-    atol = 0.05 * rtol * max(abs(lo), abs(hi))  # lambda accuracy that gives rtol on p (slope ~ 1)
-
-    def lam(v):
-        r = growth_rate(make(v), rtol=rtol, atol=atol)
-        cache[v] = r
-        return r.growth_rate
-
-    flo, fhi = lam(lo), lam(hi)
-    if flo * fhi > 0:
-        sign = "negative (no flow)" if flo < 0 else "positive (flows)"
-        raise NoThresholdError(f"growth rate is {sign} over {name} in [{lo:g}, {hi:g}]: no threshold there")
-    root = brentq(lam, lo, hi, xtol=1e-15 * max(abs(lo), abs(hi)), rtol=4 * EPS)
-    r = cache.get(root) or growth_rate(make(root), rtol=rtol, atol=atol)
-    h = 1e-6 * max(abs(root), 1e-12)
-    slope = (lam(root + h) - lam(root - h)) / (2 * h)
-    if slope == 0 or not math.isfinite(slope):
-        raise ConvergenceError(f"growth rate is flat in {name} at {root:g}; the threshold is ill-defined")
-    err = (r.error_estimate + abs(r.growth_rate)) / abs(slope) + 4 * EPS * abs(root)
-    return root, err, r

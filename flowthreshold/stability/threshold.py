@@ -1,0 +1,222 @@
+"""Threshold along a parameter p of a family of fields mu(x; p): the p at which
+the growth rate lambda(p) crosses zero.
+
+* ``affine_threshold``: mu = f0(x) + p f1(x) with f1 >= 0 and the linear law.
+  lambda = 0 is then the generalized eigenproblem
+  (A^2 lap + f0 - mu_s) g = p (-f1) g, solved directly; lambda(p) increases
+  with p (f1 >= 0), so the threshold is its smallest positive eigenvalue once
+  lambda(0) < 0 is checked.
+* ``threshold_in``: any family, Brent root of lambda(p) = 0 in a bracket.
+* ``parameter_threshold``: picks one of the two for ``field(x, p)``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..errors import ConvergenceError, InputError, NoThresholdError
+from .collocation import EPS, adaptive
+from .problem import StabilityProblem
+from .solver import EigenResult, _Disc, _initial_cut, growth_rate
+
+
+@dataclass(frozen=True)
+class ParameterThreshold:
+    """Outcome of a threshold search along a parameter (immutable).
+
+    ``value`` is the parameter at lambda = 0, ``error_estimate`` its absolute
+    error; ``method`` is ``"generalized eigenproblem"`` or ``"brentq"``;
+    ``x``/``eigenfunction`` the marginal mode (max |g| = 1), ``resolution`` the
+    Chebyshev points per element, ``domain_used`` the (truncated) domain."""
+
+    parameter: str
+    value: float
+    error_estimate: float
+    method: str
+    resolution: int
+    x: np.ndarray
+    eigenfunction: np.ndarray
+    domain_used: tuple[float, float]
+    converged: bool
+    message: str
+
+    def to_dict(self) -> dict:
+        return {
+            "parameter": self.parameter, "value": self.value, "error_estimate": self.error_estimate,
+            "method": self.method, "resolution": self.resolution, "domain_used": list(self.domain_used),
+            "converged": self.converged, "message": self.message,
+        }
+
+
+def _probe(p: StabilityProblem) -> np.ndarray:
+    a, b = p.domain
+    if math.isinf(b):
+        return a + max(abs(a), p.material.A, 1.0) * np.geomspace(1e-6, 1e8, 600)
+    return np.linspace(a, b, 801)
+
+
+def affine_threshold(
+    base: StabilityProblem,
+    direction: Callable[[np.ndarray], np.ndarray],
+    rtol: float = 1e-10,
+    name: str = "p",
+    guess: float | None = None,
+) -> ParameterThreshold:
+    """Threshold p of mu = f0 + p f1 (``base.field`` = f0, ``direction`` = f1 >= 0).
+
+    For an infinite end the truncation is chosen for the field at a guess
+    p_g >= p (the cut for a larger p lies farther out) and re-chosen until that
+    holds; the change from doubling it is added to the error estimate.
+    """
+    if base.material.law != "linear":
+        raise InputError("the generalized eigenproblem needs the linear law; use threshold_in with a bracket")
+    x = _probe(base)
+    f1 = np.asarray(direction(x), float) * np.ones_like(x)
+    f0 = np.asarray(base.field(x), float) * np.ones_like(x)
+    if not (np.all(np.isfinite(f1)) and np.all(np.isfinite(f0))):
+        raise InputError("the field is not finite on the domain")
+    if np.any(f1 < -1e-14 * np.max(np.abs(f1))) or not np.any(f1 > 0):
+        raise InputError(f"d mu / d {name} must be >= 0 and not zero on the domain for the generalized eigenproblem; "
+                         "give a bracket to root-find instead")
+    lam0 = growth_rate(base, rtol=1e-8)
+    if lam0.growth_rate >= 0:
+        raise NoThresholdError(f"growth rate at {name}=0 is {lam0.growth_rate:.3g} >= 0: the field flows already, "
+                               f"no positive threshold in {name}")
+    mu_s = base.material.mu_s
+    pos = f1 > 0
+    p_min = float(np.min((mu_s - f0[pos]) / f1[pos]))  # below it S < 0 everywhere: lambda < 0
+    infinite = math.isinf(base.domain[1])
+    g = guess if guess is not None else 2.0 * p_min
+    for _ in range(12):
+        if infinite:
+            at_g = replace(base, field=lambda x, g=g: base.field(x) + g * direction(x))
+            X = _initial_cut(at_g)
+        else:
+            X = base.domain[1]
+        r = _pencil(base, direction, X, rtol, name)
+        if not infinite or r[0] <= g * (1 + 1e-6):
+            break
+        g = 1.05 * r[0]
+    else:
+        raise ConvergenceError(f"the truncation of the infinite end did not settle for {name}")
+    value, err, n, disc, d, i = r
+    msg = f"generalized eigenproblem converged at n={n}"
+    if infinite:
+        X2 = base.domain[0] + 2 * (X - base.domain[0])
+        v2 = _pencil(base, direction, X2, rtol, name)[0]
+        shift = abs(v2 - value)
+        err += 2 * shift
+        msg += f"; truncation at x={X:.6g} changed {name} by {shift:.1e} when doubled"
+    xs, gs = _mode(disc, d, i)
+    return ParameterThreshold(name, value, err, "generalized eigenproblem", n, xs, gs,
+                              (base.domain[0], X), err <= max(rtol * abs(value), 64 * EPS * abs(value)), msg)
+
+
+def _pencil(base, direction, X, rtol, name):
+    disc = _Disc(base, X, weight=direction)
+    d0 = {}
+
+    def build(n):
+        d0[n] = disc.solve(n, vectors=True)
+        return d0[n]
+
+    r = adaptive(build, "smallest_positive", rtol, schedule=disc.schedule(), what=f"threshold in {name}")
+    return r.value, r.error, r.n, disc, r.disc, r.index
+
+
+def _mode(disc, d, i):
+    g = d.vectors[:, i].real
+    g = g / g[np.argmax(np.abs(g))]
+    x = disc.x(d.u)
+    for arr in (x, g):
+        arr.setflags(write=False)
+    return x, g
+
+
+def threshold_in(
+    make: Callable[[float], StabilityProblem],
+    bracket: tuple[float, float],
+    rtol: float = 1e-10,
+    name: str = "p",
+) -> ParameterThreshold:
+    """Root of lambda(p) = 0 for a family ``make(p)`` in ``bracket`` (Brent).
+
+    The error maps the growth-rate error through the local slope
+    d lambda / d p.  Raises NoThresholdError when lambda keeps one sign over
+    the bracket.
+    """
+    from scipy.optimize import brentq
+
+    lo, hi = (float(v) for v in bracket)
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise InputError(f"bracket {lo!r}:{hi!r} is not valid; allowed: finite lo < hi")
+    cache: dict[float, EigenResult] = {}
+    atol = 0.05 * rtol * max(abs(lo), abs(hi))  # lambda accuracy that gives rtol on p (slope ~ 1)
+
+    def lam(v):
+        r = growth_rate(make(v), rtol=rtol, atol=atol)
+        cache[v] = r
+        return r.growth_rate
+
+    flo, fhi = lam(lo), lam(hi)
+    if flo * fhi > 0:
+        sign = "negative (no flow)" if flo < 0 else "positive (flows)"
+        raise NoThresholdError(f"growth rate is {sign} over {name} in [{lo:g}, {hi:g}]: no threshold there")
+    root = brentq(lam, lo, hi, xtol=1e-15 * max(abs(lo), abs(hi)), rtol=4 * EPS)
+    r = cache.get(root) or growth_rate(make(root), rtol=rtol, atol=atol)
+    h = 1e-6 * max(abs(root), 1e-12)
+    slope = (lam(root + h) - lam(root - h)) / (2 * h)
+    if slope == 0 or not math.isfinite(slope):
+        raise ConvergenceError(f"growth rate is flat in {name} at {root:g}; the threshold is ill-defined")
+    err = (r.error_estimate + abs(r.growth_rate)) / abs(slope) + 4 * EPS * abs(root)
+    return ParameterThreshold(name, root, err, "brentq", r.resolution, r.x, r.eigenfunction, r.domain_used,
+                              err <= max(rtol * abs(root), 64 * EPS * abs(root)),
+                              f"brentq on lambda({name}); {r.message}")
+
+
+def is_affine(field: Callable[[np.ndarray, float], np.ndarray], x: np.ndarray) -> bool:
+    """Whether p -> field(x, p) is affine (checked at p = 0, 1, 2, 3 on ``x``)."""
+    try:
+        with np.errstate(all="ignore"):
+            f = [np.asarray(field(x, p), float) * np.ones_like(x) for p in (0.0, 1.0, 2.0, 3.0)]
+    except (ArithmeticError, ValueError, InputError):
+        return False
+    if not all(np.all(np.isfinite(v)) for v in f):
+        return False
+    scale = max(float(np.max(np.abs(v))) for v in f) or 1.0
+    d1, d2, d3 = f[1] - f[0], f[2] - f[1], f[3] - f[2]
+    return bool(np.max(np.abs(d2 - d1)) <= 1e-12 * scale and np.max(np.abs(d3 - d1)) <= 1e-12 * scale)
+
+
+def parameter_threshold(
+    field: Callable[[np.ndarray, float], np.ndarray],
+    domain: tuple[float, float],
+    name: str = "p",
+    bracket: tuple[float, float] | None = None,
+    rtol: float = 1e-10,
+    **problem,
+) -> ParameterThreshold:
+    """Threshold in p of the field family ``field(x, p)`` (vectorised in x).
+
+    With the linear law and mu affine in p with d mu/dp >= 0, and no bracket
+    given, the generalized eigenproblem gives p directly; otherwise lambda(p) = 0
+    is root-found in ``bracket`` (required then).  ``problem`` holds the other
+    StabilityProblem arguments (material, geometry, bc_left, bc_right,
+    singular_point, breakpoints).
+
+    >>> import numpy as np
+    >>> r = parameter_threshold(lambda x, mu_w: mu_w + 0 * x, (0.0, 10.0), "mu_w",
+    ...                         bc_left="neumann", bc_right="dirichlet")
+    >>> round(r.value, 12) == round(0.272 + 0.81 * (np.pi / 20) ** 2, 12)
+    True
+    """
+    base = StabilityProblem(lambda x: field(x, 0.0), domain, **problem)
+    if bracket is None:
+        if base.material.law == "linear" and is_affine(field, _probe(base)):
+            return affine_threshold(base, lambda x: field(x, 1.0) - field(x, 0.0), rtol, name)
+        raise InputError(f"mu is not affine in {name} (or the law is not linear): give a bracket lo:hi for {name}")
+    return threshold_in(lambda v: StabilityProblem(lambda x: field(x, v), domain, **problem), bracket, rtol, name)
