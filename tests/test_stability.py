@@ -37,19 +37,43 @@ def test_robin_condition_exact():
     assert r.growth_rate == pytest.approx((mu - 0.272) - 0.81 * q * q, abs=1e-12)
 
 
-@pytest.mark.parametrize("config", ["annular", "shear-gravity", "chute"])
-@pytest.mark.parametrize("bc", ["neumann", "dirichlet"])
+@pytest.mark.parametrize("config,bc", [
+    ("annular", "neumann"), ("annular", "dirichlet"), ("shear-gravity", "neumann"), ("shear-gravity", "dirichlet"),
+    ("chute", "neumann"), ("chute", "dirichlet"), ("incline", "dirichlet"), ("incline", "dirichlet-both"),
+])
 def test_eigen_route_reproduces_closed_forms(config, bc):
-    rows = [r for r in REFERENCES if r["configuration"] == config and r["bc"] == bc and r["mu_s"] == "0.272"
-            and r["size"] in (10.0, 26.0, 100.0, 1000.0)]
-    assert len(rows) == 4
+    """Every size of the table (1 to 1000 and the DEM sizes, 21 per case) through the
+    generic solver: relative error <= 1e-10 on the excess, estimate bounds the error."""
+    rows = [r for r in REFERENCES if r["configuration"] == config and r["bc"] == bc and r["mu_s"] == "0.272"]
+    assert len(rows) == 21 and min(r["size"] for r in rows) == 1.0 and max(r["size"] for r in rows) == 1000.0
+    wall, surface = ("dirichlet", "dirichlet") if bc == "dirichlet-both" else (bc, None)
 
     def eig(row):
-        r = ft.threshold(config, row["size"], bc=bc, method="eigen", rtol=1e-10)
+        r = ft.threshold(config, row["size"], bc=wall, surface=surface, method="eigen", rtol=1e-10)
         assert r.method == "eigen"
         return r.excess, r.error_estimate
 
     check_table(eig, rows, rtol=1e-10)
+
+
+def test_eigen_route_jop_law_incline():
+    """Jop law (not affine in mu_wall): Brent on lambda = 0, against the table."""
+    rows = [r for r in REFERENCES if r["configuration"] == "incline" and r["mu_2"] and r["bc"] == "dirichlet"
+            and r["size"] in (1.0, 10.0, 100.0, 1000.0)]
+    assert len(rows) == 4
+
+    def eig(row):
+        r = ft.threshold("incline", row["size"], ft.GLASS_BEADS, bc="dirichlet", method="eigen", rtol=1e-10)
+        return r.excess, r.error_estimate
+
+    check_table(eig, rows, rtol=1e-10)
+
+
+def test_incline_neumann_base_has_no_size_effect():
+    # Neumann at both ends: g = const is the ground state, lambda = mu - mu_s exactly
+    for H in (1.0, 100.0):
+        r = growth_rate(problem_for("incline", H, 0.272 + 1e-3, ft.DISKS, "neumann"))
+        assert abs(r.growth_rate - 1e-3) <= r.error_estimate <= 1e-11
 
 
 @pytest.mark.parametrize("config,size", [("annular", 26.0), ("shear-gravity", 23.5), ("chute", 20.0)])

@@ -179,6 +179,7 @@ def adaptive(
     rtol: float,
     schedule: tuple[int, ...] = SCHEDULE,
     what: str = "eigenvalue",
+    floor: Callable[[int, float], float] | None = None,
 ) -> Adaptive:
     """Solve at increasing resolutions until two successive ones agree.
 
@@ -187,7 +188,8 @@ def adaptive(
     the finer solve validates the coarser one (the difference bounds the
     coarser truncation error under spectral convergence); the second term is
     the round-off floor of collocation with a second-derivative matrix,
-    measured on this machine to bound the observed error for n <= 128.  A mode that does not
+    measured on this machine to bound the observed error for n <= 128, or
+    ``floor(n, v)`` when given.  A mode that does not
     persist from one resolution to the next (a spurious mode) shows up as a
     large difference and forces a further refinement.
     """
@@ -202,7 +204,7 @@ def adaptive(
         v = float(d.values[i].real)
         if prev is not None:
             pv, pn, pd, pi = prev
-            err = max(2.0 * abs(v - pv), EPS * pn * pn * abs(pv))
+            err = max(2.0 * abs(v - pv), floor(pn, pv) if floor else EPS * pn * pn * abs(pv))
             last = (pv, err, pn)
             if err <= rtol * abs(pv):
                 return Adaptive(pv, err, pn, pd, pi)

@@ -294,18 +294,20 @@ def parse_expression(text: str) -> Expression:
 # ---------------------------------------------------------------------------
 # CSV profiles
 
-MAX_BREAKPOINT_ROWS = 60
+MAX_ROWS = 150
 
 
 @dataclass(frozen=True)
 class Profile:
     """A sampled field mu(x): PCHIP (monotone piecewise-cubic Hermite)
     interpolation of the samples, which is C^1 and adds no extremum the data do
-    not have, so it cannot invent a spot above mu_s.  The samples are handed
-    to the solver as breakpoints (each interval is then one cubic, solved
-    spectrally) when there are at most MAX_BREAKPOINT_ROWS of them; denser
-    profiles are solved on one grid, where the jumps of mu'' make the growth
-    rate converge algebraically (measured: error ~ n^-4)."""
+    not have, so it cannot invent a spot above mu_s.  Every sample is handed
+    to the solver as a breakpoint: each interval is one cubic, solved on its
+    own Chebyshev element, so the eigenproblem of the interpolated field
+    converges spectrally.  (On one grid the jumps of mu'' at the samples make
+    the convergence algebraic and erratic: measured 4e-9 at n = 32 and 3e-11 at
+    n = 512 for 101 samples, not monotone, so a two-resolution estimate could
+    not be trusted.)  Hence the limit of MAX_ROWS samples: bin denser data."""
 
     path: str
     x: np.ndarray
@@ -321,8 +323,6 @@ class Profile:
         return float(self.x[0]), float(self.x[-1])
 
     def breakpoints(self, domain: tuple[float, float]) -> tuple[float, ...]:
-        if self.x.size > MAX_BREAKPOINT_ROWS:
-            return ()
         a, b = domain
         return tuple(float(v) for v in self.x[1:-1] if a < v < b)
 
@@ -358,8 +358,9 @@ def read_profile(path: str) -> Profile:
             raise InputError(f"field CSV {path!r} line {k}: x={xv!r}, mu={mv!r}; allowed: finite numbers")
         xs.append(xv)
         ms.append(mv)
-    if len(xs) < 3:
-        raise InputError(f"field CSV {path!r} has {len(xs)} data row(s); allowed: at least 3")
+    if not 3 <= len(xs) <= MAX_ROWS:
+        raise InputError(f"field CSV {path!r} has {len(xs)} data row(s); allowed: 3 to {MAX_ROWS} "
+                         "(bin a denser profile: each interval is one element of the solver)")
     x, mu = np.array(xs), np.array(ms)
     bad = np.nonzero(np.diff(x) <= 0)[0]
     if bad.size:

@@ -51,6 +51,7 @@ class StabilityProblem:
     geometry : {"cartesian", "cylindrical", "spherical"}
         Laplacian g'' + (m/x) g' with m = 0, 1, 2.
     bc_left, bc_right : BC or str
+        Default Neumann; ``bc_right`` defaults to ``decay`` at an infinite end.
     breakpoints : tuple of float, optional
         Points inside the domain where the field has a kink or a jump in a
         derivative (e.g. 0 for mu ~ |x|); the solver then joins one Chebyshev
@@ -68,7 +69,7 @@ class StabilityProblem:
     material: Material = DISKS
     geometry: str = "cartesian"
     bc_left: BC | str = "neumann"
-    bc_right: BC | str = "neumann"
+    bc_right: BC | str | None = None
     singular_point: float | None = None
     breakpoints: tuple[float, ...] = ()
     m: int = field(init=False)
@@ -85,7 +86,8 @@ class StabilityProblem:
         object.__setattr__(self, "m", GEOMETRIES[self.geometry])
         if self.m and a < 0:
             raise InputError(f"domain start a={a:g} is out of range for {self.geometry} geometry; allowed: a >= 0")
-        left, right = as_bc(self.bc_left), as_bc(self.bc_right)
+        left = as_bc(self.bc_left)
+        right = as_bc(self.bc_right if self.bc_right is not None else ("decay" if math.isinf(b) else "neumann"))
         if left.kind == "decay":
             raise InputError("bc_left=decay needs an infinite left end; allowed: neumann, dirichlet, robin")
         if math.isinf(b) and right.kind != "decay":

@@ -106,7 +106,8 @@ class _Disc:
         k = len(self.breaks) + 1
         if k <= 4:
             return SCHEDULE
-        return tuple(n for n in (8, 12, 16, 24, 32, 48, 64) if k * (n + 1) <= 1200) or (8, 12)
+        sched = tuple(n for n in (6, 8, 12, 16, 24, 32, 48, 64) if k * (n + 1) <= 1200)
+        return sched if len(sched) >= 2 else (6, 8)
 
 
 def _initial_cut(p: StabilityProblem) -> float:

@@ -125,8 +125,6 @@ def eigen_study(
         missing = [p for p in expr.parameters if p not in params and p != threshold_in]
         if missing:
             raise InputError(f"parameter {missing[0]!r} of the field has no value; give --param {missing[0]}=VALUE")
-    if bc_right is None:
-        bc_right = "decay" if math.isinf(domain[1]) else "neumann"
     common = dict(material=material, geometry=geometry, bc_left=bc_left, bc_right=bc_right,
                   singular_point=singular_point)
     if threshold_in is None:

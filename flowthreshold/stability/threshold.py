@@ -124,7 +124,12 @@ def _pencil(base, direction, X, rtol, name):
         d0[n] = disc.solve(n, vectors=True)
         return d0[n]
 
-    r = adaptive(build, "smallest_positive", rtol, schedule=disc.schedule(), what=f"threshold in {name}")
+    # round-off floor: eps n^2 times the larger of the eigenvalue and the diffusion
+    # scale A^2/span^2 (M is near-singular when diffusion dominates, e.g. a narrow
+    # Neumann chute); the factor 8 covers what was measured (<= 6.4 at W/d = 1)
+    D = base.material.A ** 2 / (X - base.domain[0]) ** 2
+    floor = lambda n, v: 8.0 * EPS * n * n * max(abs(v), D)  # noqa: E731
+    r = adaptive(build, "smallest_positive", rtol, schedule=disc.schedule(), what=f"threshold in {name}", floor=floor)
     return r.value, r.error, r.n, disc, r.disc, r.index
 
 
