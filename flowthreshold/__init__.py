@@ -15,7 +15,11 @@ __version__ = "0.1.0"
 
 _EXPORTS = {
     "threshold": "api", "critical_size": "api", "CONFIGURATIONS": "api", "get_configuration": "api",
-    "locus": "loci", "compare": "loci", "size_grid": "loci", "Locus": "loci",
+    "locus": "loci", "compare": "loci", "size_grid": "loci", "Locus": "loci", "phase": "loci", "PhaseGrid": "loci",
+    "StabilityProblem": "stability", "BC": "stability", "growth_rate": "stability", "EigenResult": "stability",
+    "parameter_threshold": "stability", "affine_threshold": "stability", "threshold_in": "stability",
+    "ParameterThreshold": "stability", "eigen_study": "stability", "parse_expression": "stability",
+    "read_profile": "stability",
     "Material": "materials", "DISKS": "materials", "GLASS_BEADS": "materials", "MATERIALS": "materials",
     "get_material": "materials",
     "ThresholdResult": "results", "CriticalSizeResult": "results",
