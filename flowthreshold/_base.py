@@ -41,6 +41,10 @@ class Configuration:
     domain: Callable[[float], tuple[float, float]]
     geometry: str
     power: float  # large-size law: excess ~ size^power
+    chain: tuple[str, ...] = ()  # --method auto: routes tried in this order (linear law)
 
-    def auto_method(self, material: Material) -> str:
-        return self.methods[0]
+    def auto_chain(self, material: Material) -> tuple[str, ...]:
+        """Routes ``auto`` tries, fastest first, until one meets the tolerance."""
+        if material.law != "linear" and self.name != "incline":
+            return ("eigen",)
+        return self.chain or (self.methods[0],)

@@ -50,7 +50,7 @@ def mp_closed(size: float, material: Material, bc: str, dps: int = 30) -> Solve:
 
     from .special import mp_threshold
 
-    start = spectral(size, material, bc, 1e-12)
+    start = spectral(size, material, bc, 1e-7)  # a start only: the bracket is 100x its error
     with mp.workdps(dps):
         P = mp.mpf(size) / mp.mpf(material.A)
         mu_s = mp.mpf(material.mu_s)
@@ -106,4 +106,5 @@ CONFIG = Configuration(
     domain=lambda size: (size, math.inf),
     geometry="cylindrical",
     power=-2.0 / 3.0,
+    chain=("spectral", "mpmath"),
 )

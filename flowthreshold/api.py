@@ -23,7 +23,20 @@ def get_configuration(name: str) -> Configuration:
         raise InputError(f"configuration={name!r} is not known; allowed: {', '.join(CONFIGURATIONS)}") from None
 
 
-def _check_common(cfg: Configuration, bc: str | None, surface: str | None, method: str, rtol: float):
+DEFAULT_RTOL = 1e-12
+EXTREME_RTOL = 1e-10
+"""Default tolerances: 1e-12 on the excess, 1e-10 for the generic solver and at
+extreme sizes (size/(A d) < 1 or > 1e5), where double-precision collocation is
+limited by round-off (measured 3e-12 to 1e-8 for small l/(A d)) and auto would
+otherwise fall back to mpmath at 10-100x the cost."""
+
+
+def default_rtol(size: float, material: Material, method: str) -> float:
+    s = size / material.A
+    return EXTREME_RTOL if (method == "eigen" or not 1.0 <= s <= 1e5) else DEFAULT_RTOL
+
+
+def _check_common(cfg: Configuration, bc: str | None, surface: str | None, method: str, rtol: float | None):
     bc = bc or cfg.default_bc
     if bc not in cfg.bcs:
         raise InputError(f"bc={bc!r} is not allowed for {cfg.name}; allowed: {', '.join(cfg.bcs)}")
@@ -36,6 +49,8 @@ def _check_common(cfg: Configuration, bc: str | None, surface: str | None, metho
         surface = "neumann"
     if method not in METHODS:
         raise InputError(f"method={method!r} is not known; allowed: {', '.join(METHODS)}")
+    if rtol is None:
+        return bc, surface, None
     rtol = check_positive("rtol", rtol)
     if not 1e-15 <= rtol <= 1e-2:
         raise InputError(f"rtol={rtol!r} is out of range; allowed: 1e-15 <= rtol <= 1e-2")
@@ -58,7 +73,7 @@ def threshold(
     bc: str | None = None,
     method: str = "auto",
     surface: str | None = None,
-    rtol: float = 1e-12,
+    rtol: float | None = None,
     outer: float | None = None,
 ) -> ThresholdResult:
     """Flow threshold (mu_wall, or tan(theta) on the incline) of one configuration.
@@ -80,8 +95,10 @@ def threshold(
         ``mpmath`` evaluates the thesis closed form at 30 digits (slow; an oracle).
     surface : {"neumann", "dirichlet"}, optional
         Incline only: free-surface condition (default Neumann).
-    rtol : float
-        Relative tolerance on the excess for iterative routes (default 1e-12).
+    rtol : float, optional
+        Relative tolerance on the excess (default 1e-12; 1e-10 for ``eigen`` and
+        at extreme sizes, size/(A d) < 1 or > 1e5).  A route that cannot meet it
+        raises ConvergenceError; ``auto`` then tries the next route.
     outer : float, optional
         The finite DEM cell instead of the unbounded closed-form geometry:
         outer wall radius R_o/d > R/d (annular) or layer depth/d (shear-gravity),
@@ -105,8 +122,10 @@ def threshold(
     if not isinstance(material, Material):
         raise InputError(f"material={material!r} is not a Material")
     bc, surface, rtol = _check_common(cfg, bc, surface, method, rtol)
+    if rtol is None:
+        rtol = default_rtol(size, material, "eigen" if outer is not None else method)
     if outer is None:
-        s = cfg.solve(size, material, bc, method, rtol, surface)
+        s = solve(cfg, size, material, bc, method, rtol, surface)
     else:
         s = _solve_outer(cfg, size, material, bc, method, rtol, outer)
     value = material.mu_s + s.excess
@@ -117,6 +136,27 @@ def threshold(
         error_estimate=s.error, method=s.method, resolution=s.resolution, surface=surface,
         warnings=_warnings(cfg, material, value), outer=outer,
     )
+
+
+def solve(cfg: Configuration, size: float, material: Material, bc: str, method: str, rtol: float,
+          surface: str | None = None):
+    """One threshold by ``method``; ``auto`` walks the configuration's chain
+    (fastest first) and returns the first route whose error estimate meets
+    ``rtol`` (relative to the excess).  An explicit method that misses ``rtol``
+    raises ConvergenceError naming what it attained."""
+    notes = []
+    for m in (cfg.auto_chain(material) if method == "auto" else (method,)):
+        try:
+            s = cfg.solve(size, material, bc, m, rtol, surface)
+        except ConvergenceError as e:
+            if method != "auto":
+                raise
+            notes.append(f"{m}: {e}")
+            continue
+        if s.error <= rtol * s.excess or s.excess == 0.0:
+            return s
+        notes.append(f"{m} attained relative error {s.error / s.excess:.1e}")
+    raise ConvergenceError(f"{cfg.name} at size {size:g}: no route met rtol={rtol:.1e} ({'; '.join(notes)})")
 
 
 def _solve_outer(cfg: Configuration, size, material, bc, method, rtol, outer):
@@ -142,7 +182,7 @@ def critical_size(
     method: str = "auto",
     surface: str | None = None,
     angle_deg: float | None = None,
-    rtol: float = 1e-12,
+    rtol: float | None = None,
 ) -> CriticalSizeResult:
     """The inverse question: the size at which ``mu_wall`` is the flow threshold
     (smaller systems need a larger mu_wall to flow).
@@ -189,9 +229,11 @@ def critical_size(
     e1 = cfg.asymptotic(1.0, material, bc, surface)
     guess = (excess / e1) ** (1.0 / cfg.power)
     last = {}
+    tol = rtol
 
     def f(logsize):
-        r = cfg.solve(math.exp(logsize), material, bc, method, rtol, surface)
+        size = math.exp(logsize)
+        r = solve(cfg, size, material, bc, method, tol or default_rtol(size, material, method), surface)
         last[logsize] = r
         return math.log(r.excess) - math.log(excess)
 
@@ -212,7 +254,7 @@ def critical_size(
         raise ConvergenceError(f"{cfg.name}: could not bracket the critical size for mu_wall={mu_wall:g}")
     x = brentq(f, lo, hi, xtol=1e-14, rtol=8.9e-16)
     size = math.exp(x)
-    r = last.get(x) or cfg.solve(size, material, bc, method, rtol, surface)
+    r = last.get(x) or solve(cfg, size, material, bc, method, tol or default_rtol(size, material, method), surface)
     # slope d log e / d log size from the final bracket, to map the threshold error
     h = 1e-4
     slope = (f(x + h) - f(x - h)) / (2 * h)

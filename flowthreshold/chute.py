@@ -31,7 +31,17 @@ from .errors import ConvergenceError, InputError
 from .materials import Material
 from .special import EPS, airy_zero
 
-_GRID = (1e-3, 1e3, 284)  # geometric scan of e / e_asymptotic, ratio ~1.05
+_RATIO = 1.05  # geometric scan of e, far finer than the >= 1.7x gap to the second root
+
+
+def _scan_grid(size: float, material: Material, bc: str):
+    """e from 1e-3 x min(the large-W law, mu_s) up to 10 (mu_s + (pi A/W)^2), which bounds
+    the small-W limits (Neumann: e -> mu_s; Dirichlet: e ~ (pi A/W)^2 / <f>)."""
+    import numpy as np
+
+    lo = 1e-3 * min(asymptotic(size, material, bc), material.mu_s)
+    hi = max(1e3 * asymptotic(size, material, bc), 10.0 * (material.mu_s + (math.pi * material.A / size) ** 2))
+    return np.geomspace(lo, hi, int(math.log(hi / lo) / math.log(_RATIO)) + 2)
 
 
 def _G(e, s: float, mu_s: float, bc: str):
@@ -61,7 +71,7 @@ def closed(size: float, material: Material, bc: str) -> Solve:
 
     s = size / material.A
     mu_s = material.mu_s
-    grid = asymptotic(size, material, bc) * np.geomspace(*_GRID)
+    grid = _scan_grid(size, material, bc)
     g, _ = _G(grid, s, mu_s, bc)
     flips = np.nonzero(np.signbit(g[:-1]) != np.signbit(g[1:]))[0]
     if flips.size == 0 or not np.all(np.isfinite(g[: flips[0] + 2])):
@@ -183,4 +193,5 @@ CONFIG = Configuration(
     domain=lambda size: (0.0, 0.5 * size),
     geometry="cartesian",
     power=-2.0 / 3.0,
+    chain=("closed", "spectral", "mpmath"),
 )

@@ -47,7 +47,9 @@ BCOpt = Annotated[
 ]
 SurfOpt = Annotated[BC | None, typer.Option("--surface", help="Incline only: free-surface condition (default neumann).")]
 MethodOpt = Annotated[Method, typer.Option("--method", help="auto picks the fastest route meeting --rtol.")]
-RtolOpt = Annotated[float, typer.Option("--rtol", help="Relative tolerance on the excess mu_wall - mu_s.")]
+RtolOpt = Annotated[float | None, typer.Option(
+    "--rtol", help="Relative tolerance on the excess mu_wall - mu_s [default: 1e-12; 1e-10 for eigen and at "
+    "size/A < 1 or > 1e5].")]
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")]
 CsvOpt = Annotated[str | None, typer.Option("--csv", help="Write a CSV file (atomically); '-' for stdout.")]
 
@@ -138,7 +140,7 @@ def threshold(
     mu_s: MuSOpt = None,
     A: AOpt = None,
     method: MethodOpt = Method.auto,
-    rtol: RtolOpt = 1e-12,
+    rtol: RtolOpt = None,
     outer_radius: Annotated[float | None, typer.Option(
         "--outer-radius", help="Annular only: outer wall radius R_o/d (finite DEM cell; generic solver).")] = None,
     depth: Annotated[float | None, typer.Option(
@@ -188,7 +190,7 @@ def critical_size(
     mu_s: MuSOpt = None,
     A: AOpt = None,
     method: MethodOpt = Method.auto,
-    rtol: RtolOpt = 1e-12,
+    rtol: RtolOpt = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
     """The inverse question: the size below which mu_wall cannot make it flow."""
@@ -254,7 +256,7 @@ def locus(
     mu_s: MuSOpt = None,
     A: AOpt = None,
     method: MethodOpt = Method.auto,
-    rtol: RtolOpt = 1e-12,
+    rtol: RtolOpt = None,
     csv: CsvOpt = None,
     quiet: QuietOpt = False,
 ) -> None:
@@ -287,7 +289,7 @@ def compare(
     material: MaterialOpt = "disks",
     mu_s: MuSOpt = None,
     A: AOpt = None,
-    rtol: RtolOpt = 1e-12,
+    rtol: RtolOpt = None,
     csv: CsvOpt = None,
     quiet: QuietOpt = False,
 ) -> None:

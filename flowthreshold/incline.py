@@ -91,4 +91,5 @@ CONFIG = Configuration(
     domain=lambda size: (0.0, size),
     geometry="cartesian",
     power=-2.0,
+    chain=("closed",),
 )

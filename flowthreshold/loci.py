@@ -91,7 +91,7 @@ def locus(
     bc: str | None = None,
     method: str = "auto",
     surface: str | None = None,
-    rtol: float = 1e-12,
+    rtol: float | None = None,
     progress: Progress | None = None,
 ) -> Locus:
     """Thresholds at each size (default: 200 sizes from 1 to 200, as the thesis
@@ -116,7 +116,7 @@ def locus(
 def compare(
     sizes: Sequence[float] | np.ndarray | None = None,
     material: Material = DISKS,
-    rtol: float = 1e-12,
+    rtol: float | None = None,
     progress: Progress | None = None,
 ) -> dict[str, Locus]:
     """All four loci with their default wall conditions on one size grid
