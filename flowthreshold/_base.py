@@ -42,6 +42,8 @@ class Configuration:
     geometry: str
     power: float  # large-size law: excess ~ size^power
     chain: tuple[str, ...] = ()  # --method auto: routes tried in this order (linear law)
+    # vectorised first route for a whole locus: (sizes, material, bc) -> list of Solve or None
+    solve_many: Callable | None = None
 
     def auto_chain(self, material: Material) -> tuple[str, ...]:
         """Routes ``auto`` tries, fastest first, until one meets the tolerance."""

@@ -52,17 +52,26 @@ def mp_closed(size: float, material: Material, bc: str, dps: int = 30) -> Solve:
 
     start = spectral(size, material, bc, 1e-7)  # a start only: the bracket is 100x its error
     with mp.workdps(dps):
-        P = mp.mpf(size) / mp.mpf(material.A)
-        mu_s = mp.mpf(material.mu_s)
-        x = mp.sqrt(mu_s) * P
-
-        def F(e):
-            nu = 1j * mp.sqrt(mu_s + e) * P
-            if bc == "neumann":
-                return mp.re(mp.besselk(nu - 1, x) + mp.besselk(nu + 1, x))
-            return mp.re(mp.besselk(nu, x))
-
+        F = charfun(size, material, bc)
     return mp_threshold(F, start, dps)
+
+
+def charfun(size: float, material: Material, bc: str):
+    """Eq. (3.16) as an mpmath function of the excess e, at the current precision:
+    -2 K'_{i alpha}(x) = K_{i alpha - 1}(x) + K_{i alpha + 1}(x) (Neumann) or K_{i alpha}(x)."""
+    import mpmath as mp
+
+    P = mp.mpf(size) / mp.mpf(material.A)
+    mu_s = mp.mpf(material.mu_s)
+    x = mp.sqrt(mu_s) * P
+
+    def F(e):
+        nu = 1j * mp.sqrt(mu_s + e) * P
+        if bc == "neumann":
+            return mp.re(mp.besselk(nu - 1, x) + mp.besselk(nu + 1, x))
+        return mp.re(mp.besselk(nu, x))
+
+    return F
 
 
 def solve(size: float, material: Material, bc: str, method: str, rtol: float, surface=None) -> Solve:

@@ -128,6 +128,12 @@ def threshold(
         s = solve(cfg, size, material, bc, method, rtol, surface)
     else:
         s = _solve_outer(cfg, size, material, bc, method, rtol, outer)
+    return make_result(cfg, size, material, bc, surface, s, outer)
+
+
+def make_result(cfg: Configuration, size: float, material: Material, bc: str, surface: str | None, s,
+                outer: float | None = None) -> ThresholdResult:
+    """The ThresholdResult of one raw Solve (checked finite)."""
     value = material.mu_s + s.excess
     if not (math.isfinite(value) and math.isfinite(s.error) and s.excess >= 0):
         raise ConvergenceError(f"{cfg.name}: no finite threshold at size={size:g}")

@@ -16,7 +16,7 @@ ratio Ai'(s0)/Bi'(s0) = (eAi'/eBi') exp(-4/3 s0^{3/2}) is taken from scipy's
 oscillatory side s1 <= 0 uses the unscaled ``airy`` (``airye`` is NaN there).
 The unknown is the excess e = mu_w - mu_s, so s1 = -e/c keeps full relative
 precision at large W.  The first sign change is located on a geometric grid of
-e (ratio 1.05, far finer than the >= 1.7x gap to the second root) and refined by
+e (ratio 1.3, below the >= 1.7x gap to the second root, so no root is skipped) and refined by
 Brent's method.  Error estimate: the function's rounding noise
 (10 eps x the size of its two terms) over its slope, plus the bracket.
 About 0.15 ms a threshold.
@@ -31,7 +31,7 @@ from .errors import ConvergenceError, InputError
 from .materials import Material
 from .special import EPS, airy_zero
 
-_RATIO = 1.05  # geometric scan of e, far finer than the >= 1.7x gap to the second root
+_RATIO = 1.3  # geometric scan of e: one interval cannot hold two roots (they are >= 1.7x apart)
 
 
 def _scan_grid(size: float, material: Material, bc: str):
@@ -89,6 +89,89 @@ def closed(size: float, material: Material, bc: str) -> Solve:
     return Solve(float(e), float(err), "closed", None)
 
 
+def closed_many(sizes, material: Material, bc: str) -> list:
+    """``closed`` at many sizes at once (a locus), vectorised over the sizes.
+
+    The threshold decreases with W, so the root at W lies between the roots at
+    the two neighbouring *anchor* widths; anchors are chosen so that those roots
+    differ by less than a factor 1.6, below the >= 1.7x gap to the second root,
+    which makes the anchor bracket hold exactly the first root.  Anchors are
+    solved by the scalar ``closed`` (full scan); all other points by one
+    vectorised Illinois iteration on their anchor brackets.  A point whose
+    bracket shows no sign change gets None (the caller solves it alone)."""
+    import numpy as np
+
+    W = np.asarray(sizes, float)
+    out: list = [None] * W.size
+    if W.size < 8:
+        return out
+    lo, hi = float(W.min()), float(W.max())
+    anchors = list(np.geomspace(lo, hi, max(2, int(np.log(hi / lo) / np.log(1.8)) + 2)))
+    roots = {}
+    while True:
+        for a in anchors:
+            if a not in roots:
+                roots[a] = closed(a, material, bc).excess
+        ea = np.array([roots[a] for a in anchors])
+        wide = np.nonzero(ea[:-1] / ea[1:] >= 1.6)[0]
+        if wide.size == 0 or len(anchors) > 4 * W.size:
+            break
+        for k in wide[::-1]:
+            anchors.insert(k + 1, float(np.sqrt(anchors[k] * anchors[k + 1])))
+    A = np.array(anchors)
+    k = np.clip(np.searchsorted(A, W, side="right") - 1, 0, A.size - 2)
+    a, b = ea[k + 1] * (1 - 1e-12), ea[k] * (1 + 1e-12)  # e(W) in [e(next anchor), e(this anchor)]
+    s = W / material.A
+    mu_s = material.mu_s
+    fa, _ = _G(a, s, mu_s, bc)
+    fb, _ = _G(b, s, mu_s, bc)
+    ok = np.isfinite(fa) & np.isfinite(fb) & (np.signbit(fa) != np.signbit(fb))
+    idx = np.nonzero(ok)[0]
+    e = _illinois_many(lambda x, i: _G(x, s[i], mu_s, bc)[0], a[idx], b[idx], fa[idx], fb[idx], idx)
+    h = 1e-6 * e
+    gp, _ = _G(e + h, s[idx], mu_s, bc)
+    gm, _ = _G(e - h, s[idx], mu_s, bc)
+    _, scale = _G(e, s[idx], mu_s, bc)
+    err = 10 * EPS * scale / np.abs((gp - gm) / (2 * h)) + 4 * EPS * e
+    for j, i in enumerate(idx):
+        if np.isfinite(err[j]) and e[j] > 0:
+            out[i] = Solve(float(e[j]), float(err[j]), "closed", None)
+    return out
+
+
+def _illinois_many(F, a, b, fa, fb, idx, maxiter: int = 200):
+    """Vectorised Illinois (modified regula falsi) on brackets [a, b] with
+    F(a), F(b) of opposite sign; ``F(x, i)`` evaluates the functions ``idx[i]``
+    at x.  Stops per element at |b - a| <= 4 eps |c| or F(c) = 0."""
+    import numpy as np
+
+    a, b, fa, fb = (np.array(v, float) for v in (a, b, fa, fb))
+    c = np.where(fb != fa, (a * fb - b * fa) / (fb - fa), 0.5 * (a + b))
+    side = np.zeros(a.size)
+    active = np.ones(a.size, bool)
+    for _ in range(maxiter):
+        if not active.any():
+            break
+        i = np.nonzero(active)[0]
+        ci = (a[i] * fb[i] - b[i] * fa[i]) / (fb[i] - fa[i])
+        lo, hi = np.minimum(a[i], b[i]), np.maximum(a[i], b[i])
+        ci = np.where((ci > lo) & (ci < hi), ci, 0.5 * (a[i] + b[i]))
+        fc = F(ci, idx[i])
+        c[i] = ci
+        same_b = np.signbit(fc) == np.signbit(fb[i])
+        # Illinois: halve the stale end's value when the same end moves twice
+        fa[i] = np.where(same_b & (side[i] == -1), fa[i] / 2, fa[i])
+        fb[i] = np.where(~same_b & (side[i] == 1), fb[i] / 2, fb[i])
+        b[i] = np.where(same_b, ci, b[i])
+        fb[i] = np.where(same_b, fc, fb[i])
+        a[i] = np.where(same_b, a[i], ci)
+        fa[i] = np.where(same_b, fa[i], fc)
+        side[i] = np.where(same_b, -1, 1)
+        done = (fc == 0) | (np.abs(b[i] - a[i]) <= 4 * EPS * np.abs(ci))
+        active[i[done]] = False
+    return c
+
+
 def spectral(size: float, material: Material, bc: str, rtol: float) -> Solve:
     """Chebyshev collocation in y = (W/2 - x)/A (distance from the wall):
     -g'' + mu_s (y/H) g = e (1 - y/H) g, H = W/(2A), cut at the WKB point where
@@ -137,18 +220,26 @@ def mp_closed(size: float, material: Material, bc: str, dps: int = 30) -> Solve:
 
     start = closed(size, material, bc)
     with mp.workdps(dps):
-        s = mp.mpf(size) / mp.mpf(material.A)
-        mu_s = mp.mpf(material.mu_s)
-
-        def F(e):
-            c = mp.cbrt((2 * (mu_s + e) / s) ** 2)
-            s0, s1 = mu_s / c, -e / c
-            a0p, b0p = mp.airyai(s0, 1), mp.airybi(s0, 1)
-            if bc == "neumann":
-                return a0p * mp.airybi(s1, 1) - b0p * mp.airyai(s1, 1)
-            return a0p * mp.airybi(s1) - b0p * mp.airyai(s1)
-
+        F = charfun(size, material, bc)
     return mp_threshold(F, start, dps)
+
+
+def charfun(size: float, material: Material, bc: str):
+    """Eq. (3.19) as an mpmath function of the excess e, at the current precision."""
+    import mpmath as mp
+
+    s = mp.mpf(size) / mp.mpf(material.A)
+    mu_s = mp.mpf(material.mu_s)
+
+    def F(e):
+        c = mp.cbrt((2 * (mu_s + e) / s) ** 2)
+        s0, s1 = mu_s / c, -e / c
+        a0p, b0p = mp.airyai(s0, 1), mp.airybi(s0, 1)
+        if bc == "neumann":
+            return a0p * mp.airybi(s1, 1) - b0p * mp.airyai(s1, 1)
+        return a0p * mp.airybi(s1) - b0p * mp.airyai(s1)
+
+    return F
 
 
 def solve(size: float, material: Material, bc: str, method: str, rtol: float, surface=None) -> Solve:
@@ -194,4 +285,5 @@ CONFIG = Configuration(
     geometry="cartesian",
     power=-2.0 / 3.0,
     chain=("closed", "spectral", "mpmath"),
+    solve_many=closed_many,
 )

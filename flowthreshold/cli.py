@@ -16,6 +16,7 @@ app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # plain click help: typer's rich help costs ~0.27 s of imports per --help
 )
 
 
@@ -52,6 +53,8 @@ RtolOpt = Annotated[float | None, typer.Option(
     "size/A < 1 or > 1e5].")]
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")]
 CsvOpt = Annotated[str | None, typer.Option("--csv", help="Write a CSV file (atomically); '-' for stdout.")]
+PlotOpt = Annotated[str | None, typer.Option(
+    "--plot", help="Write a picture (.png/.pdf/.svg; needs matplotlib: pip install 'flowthreshold[plot]').")]
 
 
 def _material(name: str, mu_s: float | None, A: float | None):
@@ -95,12 +98,13 @@ class _Progress:
         self.bar = None
         self.label = label
         self.enabled = not quiet and sys.stderr.isatty()
+        self.min_total = 20
 
     def __enter__(self):
         return self
 
     def __call__(self, done: int, total: int) -> None:
-        if not self.enabled or total < 20:
+        if not self.enabled or total < self.min_total:
             return
         if self.bar is None:
             from rich.console import Console
@@ -124,6 +128,18 @@ def _console():
     from rich.console import Console
 
     return Console() if sys.stdout.isatty() else Console(width=160)
+
+
+def _check_plot(plot: str | None) -> None:
+    if plot is not None:
+        from .plots import check_plot_path
+
+        check_plot_path(plot)
+
+
+def _wrote(path: str, quiet: bool) -> None:
+    if not quiet:
+        print(f"wrote {path}", file=sys.stderr)
 
 
 def _fmt(x: float, err: float) -> str:
@@ -258,9 +274,10 @@ def locus(
     method: MethodOpt = Method.auto,
     rtol: RtolOpt = None,
     csv: CsvOpt = None,
+    plot: PlotOpt = None,
     quiet: QuietOpt = False,
 ) -> None:
-    """Threshold against size (a phase-diagram boundary); table or CSV."""
+    """Threshold against size (a phase-diagram boundary); table, CSV or picture."""
     from .export import check_writable
     from .loci import locus as _locus
 
@@ -268,14 +285,20 @@ def locus(
     grid = _sizes(sizes, min_size, max_size, points, log)
     if csv is not None:
         check_writable(csv)
+    _check_plot(plot)
     with _Progress(f"{configuration.value} locus", quiet) as prog:
         L = _locus(configuration.value, grid, mat, _val(bc), method.value, _val(surface), rtol, progress=prog)
     _warn_locus(L.results)
+    if plot is not None:
+        from .plots import plot_locus
+
+        plot_locus(L, plot)
+        _wrote(plot, quiet)
     if csv is not None:
         L.to_csv(csv)
         if csv != "-" and not quiet:
             print(f"wrote {len(L.results)} rows to {csv}", file=sys.stderr)
-    else:
+    elif plot is None:
         _print_locus(L)
 
 
@@ -291,6 +314,7 @@ def compare(
     A: AOpt = None,
     rtol: RtolOpt = None,
     csv: CsvOpt = None,
+    plot: PlotOpt = None,
     quiet: QuietOpt = False,
 ) -> None:
     """All four loci on one size grid, default wall conditions (thesis Fig. 3.6)."""
@@ -302,13 +326,21 @@ def compare(
     grid = _sizes(sizes, min_size, max_size, points, log)
     if csv is not None:
         check_writable(csv)
+    _check_plot(plot)
     with _Progress("compare", quiet) as prog:
         loci = _compare(grid, mat, rtol, progress=prog)
     _warn_locus([r for L in loci.values() for r in L.results])
+    if plot is not None:
+        from .plots import plot_compare
+
+        plot_compare(loci, plot)
+        _wrote(plot, quiet)
     if csv is not None:
         write_csv(csv, CSV_COLUMNS, [row for L in loci.values() for row in L.rows()])
         if csv != "-" and not quiet:
             print(f"wrote {sum(len(L.results) for L in loci.values())} rows to {csv}", file=sys.stderr)
+        return
+    if plot is not None:
         return
     from rich.table import Table
 
@@ -430,6 +462,7 @@ def phase(
     A: AOpt = None,
     rtol: Annotated[float, typer.Option("--rtol", help="Tolerance on the growth rate.")] = 1e-8,
     csv: CsvOpt = None,
+    plot: PlotOpt = None,
     quiet: QuietOpt = False,
 ) -> None:
     """Phase diagram as a growth-rate grid: flow / no flow at each (size, mu_wall)."""
@@ -440,12 +473,20 @@ def phase(
     mws, sizes = _grid(mu_wall, "--mu-wall"), _grid(size, "--size")
     if csv is not None:
         check_writable(csv)
+    _check_plot(plot)
     with _Progress(f"{configuration.value} phase grid", quiet) as prog:
         P = _phase(configuration.value, mws, sizes, mat, _val(bc), _val(surface), rtol, progress=prog)
+    if plot is not None:
+        from .plots import plot_phase
+
+        plot_phase(P, plot)
+        _wrote(plot, quiet)
     if csv is not None:
         P.to_csv(csv)
         if csv != "-" and not quiet:
             print(f"wrote {P.growth_rate.size} rows to {csv}", file=sys.stderr)
+        return
+    if plot is not None:
         return
     from rich.table import Table
 
@@ -456,6 +497,65 @@ def phase(
     for i, s in enumerate(P.sizes):
         t.add_row(f"{s:.6g}", f"{P.thresholds[i]:.6f}", "".join("#" if f else "." for f in P.flows[i]))
     _console().print(t)
+
+
+@app.command()
+def bench(
+    configuration: Annotated[list[Config] | None, typer.Argument(help="Configurations (default: all four).")] = None,
+    sizes: Annotated[str, typer.Option("--sizes", help="Sizes with shipped references.")] = "1,20,200,2000,1e5",
+    timeout: Annotated[float, typer.Option("--timeout", min=0.1, help="Seconds allowed per call.")] = 30.0,
+    no_loci: Annotated[bool, typer.Option("--no-loci", help="Skip the 200-point locus timings.")] = False,
+    csv: CsvOpt = None,
+    plot: PlotOpt = None,
+    quiet: QuietOpt = False,
+) -> None:
+    """Work-precision report: relative error against wall time per threshold, every method."""
+    from .bench import run_bench
+    from .export import check_writable
+
+    if csv is not None:
+        check_writable(csv)
+    _check_plot(plot)
+    names = [c.value for c in configuration] if configuration else None
+    with _Progress("bench", quiet) as prog:
+        prog.min_total = 1
+        B = run_bench(names, _parse_sizes(sizes), timeout, loci=not no_loci, progress=prog)
+    if csv is not None:
+        B.to_csv(csv)
+        _wrote(csv, quiet or csv == "-")
+    if plot is not None:
+        from .bench import plot as _plot
+
+        _plot(B, plot)
+        _wrote(plot, quiet)
+    if csv == "-":
+        return
+    from rich.table import Table
+
+    t = Table(title="error against run time (relative error of mu_wall - mu_s; median warm wall time per threshold)")
+    for col in ("configuration", "size", "method", "rel. error", "time", "status"):
+        t.add_column(col, justify="right" if col in ("size", "rel. error", "time") else "left", no_wrap=True)
+    for r in B.rows:
+        t.add_row(r.configuration, f"{r.size:g}", r.method, "" if r.relative_error is None else f"{r.relative_error:.1e}",
+                  "" if r.seconds is None else _ms(r.seconds), r.status)
+    con = _console()
+    con.print(t)
+    if B.loci:
+        t = Table(title="200-point locus, sizes geomspace(5, 500), --method auto (warm, in-process)")
+        for col in ("configuration", "locus time", "per point", "worst est. rel. error", "routes",
+                    "baseline x200 (est.)", "speed-up", "<= 50 ms"):
+            t.add_column(col, no_wrap=True)
+        for L in B.loci:
+            t.add_row(L.configuration, _ms(L.seconds), _ms(L.seconds / L.points), f"{L.worst_relative_error:.1e}",
+                      L.methods, "" if L.baseline_seconds is None else f"{L.baseline_seconds:.3g} s",
+                      "" if L.speedup is None else f"{L.speedup:,.0f}x", "yes" if L.seconds <= 0.05 else
+                      f"no ({L.seconds / 0.05:.1f}x over)")
+        con.print(t)
+    con.print(f"machine: {B.machine}")
+
+
+def _ms(sec: float) -> str:
+    return f"{sec * 1e3:.3g} ms" if sec >= 1e-3 else f"{sec * 1e6:.3g} us"
 
 
 @app.command()

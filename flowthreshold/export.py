@@ -21,6 +21,13 @@ def _fmt(v) -> str:
     return str(v)
 
 
+def ordinary_mode(path: str) -> None:
+    """mkstemp makes files 0600; give the output the usual 0666 & ~umask."""
+    mask = os.umask(0)
+    os.umask(mask)
+    os.chmod(path, 0o666 & ~mask)
+
+
 def check_writable(path: str | os.PathLike) -> None:
     """Raise InputError before any work when ``path`` cannot be written."""
     if str(path) == "-":
@@ -57,6 +64,7 @@ def write_csv(path: str | os.PathLike, header: Sequence[str], rows: Iterable[Seq
     try:
         with os.fdopen(fd, "w", newline="") as fh:
             fh.write(text)
+        ordinary_mode(tmp)
         os.replace(tmp, p)
     except OSError as exc:
         try:

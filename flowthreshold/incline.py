@@ -65,6 +65,16 @@ def critical_size_closed(excess: float, material: Material, bc: str, surface: st
     return k * material.A / math.sqrt(E)
 
 
+def solve_many(sizes, material: Material, bc: str, surface: str | None = None) -> list[Solve]:
+    """The exact formula at many depths (a locus)."""
+    k = wavenumber(bc, surface or "neumann")
+    out = []
+    for H in sizes:
+        e = excess_from_E((k * material.A / float(H)) ** 2, material)
+        out.append(Solve(e, 4 * EPS * e, "closed", None))
+    return out
+
+
 def asymptotic(size: float, material: Material, bc: str, surface: str | None = None) -> float:
     k = wavenumber(bc, surface or "neumann")
     return excess_from_E((k * material.A / size) ** 2, material)
@@ -92,4 +102,5 @@ CONFIG = Configuration(
     geometry="cartesian",
     power=-2.0,
     chain=("closed",),
+    solve_many=solve_many,
 )

@@ -105,12 +105,32 @@ def locus(
         raise InputError("sizes is empty; allowed: one or more sizes > 0")
     for s in sizes:
         check_positive("size", s)
+    fast = _batch(cfg, sizes, material, bc, method, surface, rtol)
     out = []
     for i, s in enumerate(sizes):
-        out.append(threshold(cfg.name, float(s), material, bc, method, surface, rtol))
+        out.append(fast[i] or threshold(cfg.name, float(s), material, bc, method, surface, rtol))
         if progress is not None:
             progress(i + 1, sizes.size)
     return Locus(cfg.name, out[0].bc, material, tuple(out), out[0].surface)
+
+
+def _batch(cfg, sizes, material, bc, method, surface, rtol) -> list:
+    """The configuration's vectorised first route where it has one (``auto`` or
+    that route named), each point kept only if it meets its tolerance; None
+    marks the points left to the per-point chain."""
+    from .api import _check_common, default_rtol, make_result
+
+    none = [None] * sizes.size
+    chain = cfg.auto_chain(material)
+    if cfg.solve_many is None or (material.law != "linear" and cfg.name != "incline") or method not in ("auto", chain[0]):
+        return none
+    bc, surface, tol = _check_common(cfg, bc, surface, method, rtol)
+    extra = (surface,) if cfg.name == "incline" else ()
+    out = []
+    for s, r in zip(sizes, cfg.solve_many(sizes, material, bc, *extra), strict=True):
+        t = tol if tol is not None else default_rtol(float(s), material, method)
+        out.append(make_result(cfg, float(s), material, bc, surface, r) if r and r.error <= t * r.excess else None)
+    return out
 
 
 def compare(

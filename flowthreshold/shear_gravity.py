@@ -61,17 +61,25 @@ def mp_closed(size: float, material: Material, bc: str, dps: int = 30) -> Solve:
 
     start = spectral(size, material, bc, 1e-7)  # a start only: the bracket is 100x its error
     with mp.workdps(dps):
-        L = mp.mpf(size) / mp.mpf(material.A)
-        mu_s = mp.mpf(material.mu_s)
-        z0 = 2 * mp.sqrt(mu_s) * L
-
-        def F(e):
-            k = (mu_s + e) * L / (2 * mp.sqrt(mu_s))
-            if bc == "neumann":
-                return (z0 / 2 - k) * mp.whitw(k, 0.5, z0) - mp.whitw(k + 1, 0.5, z0)
-            return mp.whitw(k, 0.5, z0)
-
+        F = charfun(size, material, bc)
     return mp_threshold(F, start, dps)
+
+
+def charfun(size: float, material: Material, bc: str):
+    """Eq. (3.12) as an mpmath function of the excess e, at the current precision."""
+    import mpmath as mp
+
+    L = mp.mpf(size) / mp.mpf(material.A)
+    mu_s = mp.mpf(material.mu_s)
+    z0 = 2 * mp.sqrt(mu_s) * L
+
+    def F(e):
+        k = (mu_s + e) * L / (2 * mp.sqrt(mu_s))
+        if bc == "neumann":
+            return (z0 / 2 - k) * mp.whitw(k, 0.5, z0) - mp.whitw(k + 1, 0.5, z0)
+        return mp.whitw(k, 0.5, z0)
+
+    return F
 
 
 def solve(size: float, material: Material, bc: str, method: str, rtol: float, surface=None) -> Solve:

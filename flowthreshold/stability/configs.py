@@ -9,7 +9,7 @@ import math
 from .._base import Solve
 from ..materials import Material
 from .problem import StabilityProblem
-from .threshold import affine_threshold, threshold_in
+from .threshold import affine_threshold, affine_threshold_at, threshold_in
 
 
 def problem_for(name: str, size: float, mu_wall: float, material: Material, bc: str,
@@ -58,3 +58,12 @@ def solve_configuration(name: str, size: float, material: Material, bc: str, rto
         mk = lambda e: problem_for(name, size, material.mu_s + e, material, bc, surface, outer)  # noqa: E731
         r = threshold_in(mk, (lo, hi), rtol=rtol, name="excess")
     return Solve(float(r.value), float(r.error_estimate), "eigen", r.resolution)
+
+
+def eigen_at(name: str, size: float, material: Material, bc: str, n: int, surface: str | None = None) -> float:
+    """Excess from the generic solver at one fixed resolution (linear law)."""
+    from ..api import get_configuration
+
+    cfg = get_configuration(name)
+    base = problem_for(name, size, material.mu_s, material, bc, surface)
+    return affine_threshold_at(base, lambda x: cfg.field(x, 1.0, size), n, 1.5 * cfg.asymptotic(size, material, bc, surface))

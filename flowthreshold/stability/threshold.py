@@ -19,7 +19,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import ConvergenceError, InputError, NoThresholdError
-from .collocation import EPS, adaptive
+from .collocation import EPS, adaptive, pick
 from .problem import StabilityProblem
 from .solver import EigenResult, _Disc, _initial_cut, growth_rate
 
@@ -131,6 +131,20 @@ def _pencil(base, direction, X, rtol, name):
     floor = lambda n, v: 8.0 * EPS * n * n * max(abs(v), D)  # noqa: E731
     r = adaptive(build, "smallest_positive", rtol, schedule=disc.schedule(), what=f"threshold in {name}", floor=floor)
     return r.value, r.error, r.n, disc, r.disc, r.index
+
+
+def affine_threshold_at(base: StabilityProblem, direction: Callable, n: int, guess: float) -> float:
+    """The pencil's threshold at one fixed resolution ``n`` (no adaptivity, no
+    error estimate): what the work-precision benchmark times.  An infinite end is
+    cut for the field at ``guess`` (>= the threshold)."""
+    X = base.domain[1]
+    if math.isinf(X):
+        X = _initial_cut(replace(base, field=lambda x: base.field(x) + guess * direction(x)))
+    d = _Disc(base, X, weight=direction).solve(n, vectors=False)
+    i = pick(d.values, "smallest_positive")
+    if i < 0:
+        raise ConvergenceError(f"no positive threshold eigenvalue at n={n}")
+    return float(d.values[i].real)
 
 
 def _mode(disc, d, i):
