@@ -1,45 +1,165 @@
 """Shared driver for the two configurations on a semi-infinite domain (annular
-and shear-gravity): a threshold pencil in the log-mapped wall distance u,
-cut where the WKB decay has reached exp(-22), re-cut until the cut is
-consistent with the excess found."""
+and shear-gravity): a Schroedinger-type threshold pencil
+
+    -g'' + a0(u) g = e w(u) g   on u in [0, U],  wall condition at 0, g(U) = 0,
+
+in the log-mapped wall distance u, cut where the WKB decay has reached
+exp(-22), re-cut until the cut is consistent with the excess found.  One size
+at a time (``spectral_threshold``: full dense eigenvalue solves), or a whole
+locus at once (``spectral_many``: shifted inverse iteration on stacked
+matrices)."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
+from dataclasses import dataclass
 
 from ._base import Solve
 from .errors import ConvergenceError
+from .special import EPS
 
 
-def spectral_threshold(
-    name: str,
-    size: float,
-    bc: str,
-    rtol: float,
-    e_guess: float,
-    cut: Callable[[float], float],
-    coeffs: Callable,
-    wall: tuple[float, float] | None = None,
-) -> Solve:
-    """``cut(e) -> U`` (domain [0, U] in u), ``coeffs(u) -> (a2, a1, a0, w)`` of
-    ``a2 g'' + a1 g' + a0 g = e w g``; the wall (u = 0) takes ``bc``, the cut is
-    Dirichlet.  The cut is chosen for an excess at least as large as the one
-    found, so the decay exponent actually reached is >= 22.  ``wall`` overrides
-    the (alpha, beta) of the wall condition alpha g + beta g' = 0."""
+@dataclass(frozen=True)
+class PencilSpec:
+    """``potential(u) -> (a0, w)``; ``cut(e) -> U``, where the WKB decay
+    exponent ``decay(U, e)`` reaches DECAY_EXPONENT; ``wall`` = (alpha, beta) of
+    alpha g + beta g' = 0 at u = 0; ``guess`` an excess at or above the root."""
+
+    guess: float
+    cut: Callable[[float], float]
+    potential: Callable
+    wall: tuple[float, float]
+    decay: Callable[[float, float], float]
+    # round-off floor eps n^2 e times this: 1 was measured to bound the error for
+    # size/(A d) >= 1; below, the actual error reached 3.8x eps n^2 e (tests/data/extreme.csv)
+    floor_factor: float = 1.0
+
+
+def spectral_threshold(name: str, size: float, rtol: float, spec: PencilSpec) -> Solve:
+    """Smallest positive eigenvalue of the pencil, adaptive in resolution.  The
+    cut is chosen for an excess at least as large as the one found, so the decay
+    exponent actually reached is >= 22."""
     from .stability.collocation import adaptive
     from .stability.collocation import solve as csolve
 
-    bc_wall = wall or ((0.0, 1.0) if bc == "neumann" else (1.0, 0.0))
-    guess = e_guess
+    def coeffs(u):
+        a0, w = spec.potential(u)
+        return -1.0, 0.0, a0, w
+
+    guess = spec.guess
     for _ in range(8):
-        U = cut(guess)
+        U = spec.cut(guess)
 
         def build(n, U=U):
-            return csolve(n, 0.0, U, coeffs, bc_wall, (1.0, 0.0), vectors=False)
+            return csolve(n, 0.0, U, coeffs, spec.wall, (1.0, 0.0), vectors=False)
 
-        r = adaptive(build, "smallest_positive", rtol, what=f"{name} threshold")
+        r = adaptive(build, "smallest_positive", rtol, what=f"{name} threshold",
+                     floor=lambda n, v: spec.floor_factor * EPS * n * n * abs(v))
         if r.value <= guess * (1.0 + 1e-6):
             return Solve(r.value, r.error, "spectral", r.n)
         guess = r.value * 1.05
     raise ConvergenceError(f"{name}: the domain cut did not settle for size {size:g}")
 
+
+LOCUS_PAIR = (32, 48)
+
+
+def spectral_many(sizes, spec_of: Callable[[float], PencilSpec], scalar: Callable[[float], Solve]) -> list:
+    """The thresholds of a locus, all sizes at once.
+
+    Anchor sizes (ratio <= 3) are solved one by one (``scalar``, dense
+    eigenvalues).  Every other size gets a shift and a cut interpolated in
+    log-log between its two anchors (the excess is a smooth power of size, so
+    the shift is within a few per cent of the root, far nearer it than the
+    second eigenvalue at >= 1.7x), and shifted inverse iteration with
+    Rayleigh-quotient updates, run on the stacked matrices of all sizes at
+    once, converges to the eigenvalue nearest the shift.  A result is accepted
+    only if its eigenvector has no interior zero (then it is the ground state,
+    by Sturm-Liouville theory), the iteration settled, and the WKB decay reached
+    at the cut is >= 22; its error estimate is that of the scalar route: twice
+    the difference between n = 32 and 48, plus eps n^2.  Anything else is
+    None, left to the scalar route."""
+    import numpy as np
+
+    from .special import DECAY_EXPONENT
+
+    W = np.asarray(sizes, float)
+    out: list = [None] * W.size
+    if W.size < 8:
+        return out
+    lo, hi = float(W.min()), float(W.max())
+    anchors = np.geomspace(lo, hi, max(3, math.ceil(math.log(hi / lo) / math.log(3.0)) + 1))
+    try:
+        ea = np.array([scalar(float(a)).excess for a in anchors])
+    except ConvergenceError:
+        return out
+    Ua = np.array([spec_of(float(a)).cut(1.05 * e) for a, e in zip(anchors, ea, strict=True)])
+    logW, loga = np.log(W), np.log(anchors)
+    pred = np.exp(np.interp(logW, loga, np.log(ea)))
+    U = 1.05 * np.exp(np.interp(logW, loga, np.log(Ua)))  # long enough is checked below
+    specs = [spec_of(float(s)) for s in W]
+    vals, ok = [], np.ones(W.size, bool)
+    for n in LOCUS_PAIR:
+        sigma, good = _inverse_iteration(n, U, specs, pred)
+        vals.append(sigma)
+        ok &= good
+    s32, s48 = vals
+    factor = np.array([sp.floor_factor for sp in specs])
+    err = 2 * np.abs(s32 - s48) + factor * EPS * LOCUS_PAIR[0] ** 2 * np.abs(s32)
+    ok &= np.isfinite(s32) & (s32 > 0)
+    for i in np.nonzero(ok)[0]:
+        if specs[i].decay(float(U[i]), float(s32[i])) >= DECAY_EXPONENT:
+            out[i] = Solve(float(s32[i]), float(err[i]), "spectral", LOCUS_PAIR[0])
+    return out
+
+
+def _inverse_iteration(n: int, U, specs, shift, iterations: int = 8):
+    """Stacked shifted inverse iteration at resolution ``n`` for every size;
+    returns (eigenvalues, accepted flags)."""
+    import numpy as np
+
+    from .stability.collocation import cheb
+
+    t, D, D2 = cheb(n)
+    t, D, D2 = t[::-1], D[::-1, ::-1], D2[::-1, ::-1]
+    inner = np.arange(1, n)
+    N = len(specs)
+    h = 0.5 * np.asarray(U)  # element half-width per size
+    u = h[:, None] * (t[None, :] + 1.0)
+    a0 = np.empty((N, n + 1))
+    w = np.empty((N, n + 1))
+    alpha = np.empty(N)
+    beta = np.empty(N)
+    for i, sp in enumerate(specs):
+        a0[i], w[i] = sp.potential(u[i])
+        alpha[i], beta[i] = sp.wall
+    # wall row alpha g0 + (beta/h) D[0] g = 0 with g_n = 0 eliminates g0 = tvec . g_inner
+    b = beta / h
+    tvec = -(b[:, None] * D[0, inner][None, :]) / (alpha + b * D[0, 0])[:, None]
+    M = -(D2[np.ix_(inner, inner)][None] + D2[inner, 0][None, :, None] * tvec[:, None, :]) / (h * h)[:, None, None]
+    M[:, np.arange(n - 1), np.arange(n - 1)] += a0[:, inner]
+    Wd = w[:, inner]
+    sigma = np.array(shift, float)
+    x = np.ones((N, n - 1))
+    step = np.full(N, np.inf)
+    active = np.arange(N)
+    with np.errstate(all="ignore"):
+        for _ in range(iterations):  # only the rows still moving
+            Ma, wa, xa, sa = M[active], Wd[active], x[active], sigma[active]
+            A = Ma.copy()
+            A[:, np.arange(n - 1), np.arange(n - 1)] -= sa[:, None] * wa
+            try:
+                y = np.linalg.solve(A, (wa * xa)[..., None])[..., 0]
+            except np.linalg.LinAlgError:  # a shift hit an eigenvalue exactly: leave all to the scalar route
+                return sigma, np.zeros(N, bool)
+            st = np.sum(xa * xa, axis=1) / np.sum(xa * y, axis=1)
+            sigma[active] = sa + st
+            step[active] = st
+            x[active] = y / np.linalg.norm(y, axis=1)[:, None]
+            active = active[np.abs(st) > 4 * EPS * np.abs(sa + st)]
+            if active.size == 0:
+                break
+    nodeless = np.all(x > 0, axis=1) | np.all(x < 0, axis=1)
+    settled = np.abs(step) <= 1e-13 * np.abs(sigma)
+    return sigma, nodeless & settled & np.isfinite(sigma)

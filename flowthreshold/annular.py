@@ -24,23 +24,35 @@ from __future__ import annotations
 import math
 
 from ._base import Configuration, Solve
-from ._semi_infinite import spectral_threshold
+from ._semi_infinite import PencilSpec, spectral_many, spectral_threshold
 from .errors import InputError
 from .materials import Material
-from .special import DECAY_EXPONENT, airy_zero, annular_cut
+from .special import DECAY_EXPONENT, airy_zero, annular_cut, annular_decay
 
 
-def spectral(size: float, material: Material, bc: str, rtol: float) -> Solve:
+def pencil(size: float, material: Material, bc: str) -> PencilSpec:
+    """-g'' + mu_s P^2 (e^{2u} - 1) g = e P^2 g on u = log(r/R) in [0, U], P = R/(A d)."""
     import numpy as np
 
     P = size / material.A
     mu_s = material.mu_s
     P2 = P * P
-    return spectral_threshold(
-        "annular", size, bc, rtol, 1.5 * asymptotic(size, material, bc),
+    return PencilSpec(
+        guess=1.5 * asymptotic(size, material, bc),
         cut=lambda e: annular_cut(P, mu_s, mu_s + e, DECAY_EXPONENT),
-        coeffs=lambda u: (-1.0, 0.0, mu_s * P2 * np.expm1(2.0 * u), P2),
+        decay=lambda U, e: annular_decay(P, mu_s, mu_s + e, U),
+        potential=lambda u: (mu_s * P2 * np.expm1(2.0 * u), P2 + 0.0 * u),
+        wall=(0.0, 1.0) if bc == "neumann" else (1.0, 0.0),
+        floor_factor=1.0 if size / material.A >= 1 else 8.0,
     )
+
+
+def spectral(size: float, material: Material, bc: str, rtol: float) -> Solve:
+    return spectral_threshold("annular", size, rtol, pencil(size, material, bc))
+
+
+def locus_many(sizes, material: Material, bc: str) -> list:
+    return spectral_many(sizes, lambda s: pencil(s, material, bc), lambda s: spectral(s, material, bc, 1e-12))
 
 
 def mp_closed(size: float, material: Material, bc: str, dps: int = 30) -> Solve:
@@ -116,4 +128,5 @@ CONFIG = Configuration(
     geometry="cylindrical",
     power=-2.0 / 3.0,
     chain=("spectral", "mpmath"),
+    solve_many=locus_many,
 )

@@ -25,31 +25,42 @@ from __future__ import annotations
 import math
 
 from ._base import Configuration, Solve
-from ._semi_infinite import spectral_threshold
+from ._semi_infinite import PencilSpec, spectral_many, spectral_threshold
 from .errors import InputError
 from .materials import Material
-from .special import DECAY_EXPONENT, airy_zero, shear_cut
+from .special import DECAY_EXPONENT, airy_zero, shear_cut, shear_decay
 
 
-def spectral(size: float, material: Material, bc: str, rtol: float) -> Solve:
+def pencil(size: float, material: Material, bc: str) -> PencilSpec:
+    """-h'' + (1/4 + L^2 mu_s e^u (e^u - 1)) h = e L^2 e^u h on u = log(1 + z/l), L = l/(A d):
+    g = e^{u/2} h removes the first-derivative term (self-adjoint form, far less
+    round-off); the Neumann wall g_u = 0 becomes h_u + h/2 = 0."""
     import numpy as np
 
     L = size / material.A
     mu_s = material.mu_s
     L2 = L * L
 
-    def coeffs(u):
+    def potential(u):
         eu = np.exp(u)
-        return (-1.0, 0.0, 0.25 + L2 * mu_s * eu * np.expm1(u), L2 * eu)
+        return 0.25 + L2 * mu_s * eu * np.expm1(u), L2 * eu
 
-    # g = e^{u/2} h removes the first-derivative term (self-adjoint form, far
-    # less round-off); the Neumann wall g_u = 0 becomes h_u + h/2 = 0.
-    return spectral_threshold(
-        "shear-gravity", size, bc, rtol, 1.3 * asymptotic(size, material, bc),
+    return PencilSpec(
+        guess=1.3 * asymptotic(size, material, bc),
         cut=lambda e: shear_cut(L, mu_s, mu_s + e, DECAY_EXPONENT),
-        coeffs=coeffs,
-        wall=(0.5, 1.0) if bc == "neumann" else None,
+        decay=lambda U, e: shear_decay(L, mu_s, mu_s + e, U),
+        potential=potential,
+        wall=(0.5, 1.0) if bc == "neumann" else (1.0, 0.0),
+        floor_factor=1.0 if size / material.A >= 1 else 8.0,
     )
+
+
+def spectral(size: float, material: Material, bc: str, rtol: float) -> Solve:
+    return spectral_threshold("shear-gravity", size, rtol, pencil(size, material, bc))
+
+
+def locus_many(sizes, material: Material, bc: str) -> list:
+    return spectral_many(sizes, lambda s: pencil(s, material, bc), lambda s: spectral(s, material, bc, 1e-12))
 
 
 def mp_closed(size: float, material: Material, bc: str, dps: int = 30) -> Solve:
@@ -125,4 +136,5 @@ CONFIG = Configuration(
     geometry="cartesian",
     power=-2.0 / 3.0,
     chain=("spectral", "mpmath"),
+    solve_many=locus_many,
 )

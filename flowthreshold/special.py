@@ -38,6 +38,25 @@ def annular_cut(P: float, mu_s: float, mu_w: float, gamma: float) -> float:
     return 0.5 * math.log((w * w + mu_w) / mu_s)
 
 
+def annular_decay(P: float, mu_s: float, mu_w: float, U: float) -> float:
+    """The WKB decay exponent reached at u = U (0 before the turning point)."""
+    w2 = mu_s * math.exp(2.0 * U) - mu_w
+    if w2 <= 0:
+        return 0.0
+    w, sq = math.sqrt(w2), math.sqrt(mu_w)
+    return P * (w - sq * math.atan(w / sq))
+
+
+def shear_decay(L: float, mu_s: float, mu_w: float, U: float) -> float:
+    """The WKB decay exponent reached at u = log(Z/L) = U."""
+    a, b = mu_s, mu_w * L
+    c2 = a * L * math.exp(U) / b
+    if c2 <= 1:
+        return 0.0
+    th = math.acosh(math.sqrt(c2))
+    return (b / math.sqrt(a)) * (math.sinh(th) * math.cosh(th) - th)
+
+
 def shear_cut(L: float, mu_s: float, mu_w: float, gamma: float) -> float:
     """u = log(Z/L), Z = (z + l)/A, at which the WKB decay integral
     int sqrt(mu_s - mu_w L / Z) dZ from the turning point equals ``gamma``.

@@ -184,7 +184,7 @@ def adaptive(
     """Solve at increasing resolutions until two successive ones agree.
 
     The value returned is the coarser solve of the first pair that agrees, its
-    error estimate ``max(2 |v_coarse - v_fine|, eps n_coarse^2 |v_coarse|)``:
+    error estimate ``2 |v_coarse - v_fine| + eps n_coarse^2 |v_coarse|``:
     the finer solve validates the coarser one (the difference bounds the
     coarser truncation error under spectral convergence); the second term is
     the round-off floor of collocation with a second-derivative matrix,
@@ -204,7 +204,9 @@ def adaptive(
         v = float(d.values[i].real)
         if prev is not None:
             pv, pn, pd, pi = prev
-            err = max(2.0 * abs(v - pv), floor(pn, pv) if floor else EPS * pn * pn * abs(pv))
+            # the difference bounds the coarse truncation error; round-off of the two
+            # solves adds to it (a sum, not a max: measured to matter for size/A < 1)
+            err = 2.0 * abs(v - pv) + (floor(pn, pv) if floor else EPS * pn * pn * abs(pv))
             last = (pv, err, pn)
             if err <= rtol * abs(pv):
                 return Adaptive(pv, err, pn, pd, pi)
