@@ -99,12 +99,11 @@ def spectral_many(sizes, spec_of: Callable[[float], PencilSpec], scalar: Callabl
     pred = np.exp(np.interp(logW, loga, np.log(ea)))
     U = 1.05 * np.exp(np.interp(logW, loga, np.log(Ua)))  # long enough is checked below
     specs = [spec_of(float(s)) for s in W]
-    vals, ok = [], np.ones(W.size, bool)
-    for n in LOCUS_PAIR:
-        sigma, good = _inverse_iteration(n, U, specs, pred)
-        vals.append(sigma)
-        ok &= good
-    s32, s48 = vals
+    n0, n1 = LOCUS_PAIR
+    s32, ok, g32 = _inverse_iteration(n0, U, specs, pred)
+    # the finer solve starts from the coarse eigenpair (interpolated): one or two steps
+    s48, ok48, _ = _inverse_iteration(n1, U, specs, s32, _interpolation(n0, n1) @ g32.T)
+    ok &= ok48
     factor = np.array([sp.floor_factor for sp in specs])
     err = 2 * np.abs(s32 - s48) + factor * EPS * LOCUS_PAIR[0] ** 2 * np.abs(s32)
     ok &= np.isfinite(s32) & (s32 > 0)
@@ -114,9 +113,31 @@ def spectral_many(sizes, spec_of: Callable[[float], PencilSpec], scalar: Callabl
     return out
 
 
-def _inverse_iteration(n: int, U, specs, shift, iterations: int = 8):
-    """Stacked shifted inverse iteration at resolution ``n`` for every size;
-    returns (eigenvalues, accepted flags)."""
+def _interpolation(n0: int, n1: int):
+    """Barycentric interpolation from the n0 + 1 to the n1 + 1 ascending
+    Chebyshev-Lobatto points of the same interval: a (n1 + 1, n0 + 1) matrix."""
+    import numpy as np
+
+    from .stability.collocation import cheb
+
+    t0, t1 = cheb(n0)[0][::-1], cheb(n1)[0][::-1]
+    wts = (-1.0) ** np.arange(n0 + 1)
+    wts[0] *= 0.5
+    wts[-1] *= 0.5
+    d = t1[:, None] - t0[None, :]
+    exact = d == 0
+    d[exact] = 1.0
+    P = wts[None, :] / d
+    P /= P.sum(axis=1, keepdims=True)
+    rows = exact.any(axis=1)
+    P[rows] = exact[rows].astype(float)
+    return P
+
+
+def _inverse_iteration(n: int, U, specs, shift, x0=None, iterations: int = 8):
+    """Stacked shifted inverse iteration at resolution ``n`` for every size,
+    from ``x0`` (full grid, one column per size) or ones; returns (eigenvalues,
+    accepted flags, eigenvectors on the full grid)."""
     import numpy as np
 
     from .stability.collocation import cheb
@@ -141,25 +162,27 @@ def _inverse_iteration(n: int, U, specs, shift, iterations: int = 8):
     M[:, np.arange(n - 1), np.arange(n - 1)] += a0[:, inner]
     Wd = w[:, inner]
     sigma = np.array(shift, float)
-    x = np.ones((N, n - 1))
+    x = np.ones((N, n - 1)) if x0 is None else np.ascontiguousarray(x0[1:n].T)
     step = np.full(N, np.inf)
     active = np.arange(N)
     with np.errstate(all="ignore"):
         for _ in range(iterations):  # only the rows still moving
-            Ma, wa, xa, sa = M[active], Wd[active], x[active], sigma[active]
-            A = Ma.copy()
+            A, wa, xa, sa = M[active], Wd[active], x[active], sigma[active]  # fancy indexing copies
             A[:, np.arange(n - 1), np.arange(n - 1)] -= sa[:, None] * wa
             try:
                 y = np.linalg.solve(A, (wa * xa)[..., None])[..., 0]
             except np.linalg.LinAlgError:  # a shift hit an eigenvalue exactly: leave all to the scalar route
-                return sigma, np.zeros(N, bool)
+                return sigma, np.zeros(N, bool), np.zeros((N, n + 1))
             st = np.sum(xa * xa, axis=1) / np.sum(xa * y, axis=1)
             sigma[active] = sa + st
             step[active] = st
             x[active] = y / np.linalg.norm(y, axis=1)[:, None]
-            active = active[np.abs(st) > 4 * EPS * np.abs(sa + st)]
+            active = active[np.abs(st) > 1e-13 * np.abs(sa + st)]  # settled (the next step is ~ its square)
             if active.size == 0:
                 break
     nodeless = np.all(x > 0, axis=1) | np.all(x < 0, axis=1)
     settled = np.abs(step) <= 1e-13 * np.abs(sigma)
-    return sigma, nodeless & settled & np.isfinite(sigma)
+    full = np.zeros((N, n + 1))
+    full[:, 1:n] = x
+    full[:, 0] = np.sum(tvec * x, axis=1)
+    return sigma, nodeless & settled & np.isfinite(sigma), full

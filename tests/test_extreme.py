@@ -62,18 +62,10 @@ def _check(rows):
     return worst
 
 
-SLICE = [r for r in ROWS if r["mu_s"] == "0.272" or r["A"] == "0.9"]
-
-
 @pytest.mark.parametrize("config", ["incline", "chute", "annular", "shear-gravity"])
-def test_extreme_slice(config):
-    """mu_s = 0.272 or A = 0.9: 25 of the 45 points per configuration and wall."""
-    _check([r for r in SLICE if r["configuration"] == config])
-
-
-@pytest.mark.slow
-def test_extreme_full_matrix():
-    _check(ROWS)
+def test_extreme_matrix(config):
+    """All 90 points per configuration (both walls): ~5 s for the whole matrix."""
+    _check([r for r in ROWS if r["configuration"] == config])
 
 
 @pytest.mark.parametrize("config,bc", [("chute", "neumann"), ("annular", "neumann"), ("shear-gravity", "dirichlet"),

@@ -281,6 +281,7 @@ def main():
         for k, row in enumerate(pool.imap(one, jobs)):
             rows.append(row)
             print(f"{k + 1}/{len(jobs)}", *row, file=sys.stderr, flush=True)
+    out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_suffix(".tmp")
     with tmp.open("w", newline="") as fh:
         w = csv.writer(fh, lineterminator="\n")
