@@ -32,7 +32,8 @@ class PencilSpec:
     wall: tuple[float, float]
     decay: Callable[[float, float], float]
     # round-off floor eps n^2 e times this: 1 was measured to bound the error for
-    # size/(A d) >= 1; below, the actual error reached 3.8x eps n^2 e (tests/data/extreme.csv)
+    # size/(A d) >= 1; below, the actual error reached 3.8x eps n^2 e (tests/data/extreme.csv),
+    # so there the factor is 8 and the floor is added to the resolution difference
     floor_factor: float = 1.0
 
 
@@ -55,7 +56,7 @@ def spectral_threshold(name: str, size: float, rtol: float, spec: PencilSpec) ->
             return csolve(n, 0.0, U, coeffs, spec.wall, (1.0, 0.0), vectors=False)
 
         r = adaptive(build, "smallest_positive", rtol, what=f"{name} threshold",
-                     floor=lambda n, v: spec.floor_factor * EPS * n * n * abs(v))
+                     floor=lambda n, v: spec.floor_factor * EPS * n * n * abs(v), additive=spec.floor_factor > 1)
         if r.value <= guess * (1.0 + 1e-6):
             return Solve(r.value, r.error, "spectral", r.n)
         guess = r.value * 1.05
@@ -78,7 +79,7 @@ def spectral_many(sizes, spec_of: Callable[[float], PencilSpec], scalar: Callabl
     only if its eigenvector has no interior zero (then it is the ground state,
     by Sturm-Liouville theory), the iteration settled, and the WKB decay reached
     at the cut is >= 22; its error estimate is that of the scalar route: twice
-    the difference between n = 32 and 48, plus eps n^2.  Anything else is
+    the difference between n = 32 and 48, floored at eps n^2.  Anything else is
     None, left to the scalar route."""
     import numpy as np
 
@@ -105,7 +106,8 @@ def spectral_many(sizes, spec_of: Callable[[float], PencilSpec], scalar: Callabl
     s48, ok48, _ = _inverse_iteration(n1, U, specs, s32, _interpolation(n0, n1) @ g32.T)
     ok &= ok48
     factor = np.array([sp.floor_factor for sp in specs])
-    err = 2 * np.abs(s32 - s48) + factor * EPS * LOCUS_PAIR[0] ** 2 * np.abs(s32)
+    diff, fl = 2 * np.abs(s32 - s48), factor * EPS * LOCUS_PAIR[0] ** 2 * np.abs(s32)
+    err = np.where(factor > 1, diff + fl, np.maximum(diff, fl))
     ok &= np.isfinite(s32) & (s32 > 0)
     for i in np.nonzero(ok)[0]:
         if specs[i].decay(float(U[i]), float(s32[i])) >= DECAY_EXPONENT:

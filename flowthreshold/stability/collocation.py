@@ -180,11 +180,13 @@ def adaptive(
     schedule: tuple[int, ...] = SCHEDULE,
     what: str = "eigenvalue",
     floor: Callable[[int, float], float] | None = None,
+    additive: bool = False,
 ) -> Adaptive:
     """Solve at increasing resolutions until two successive ones agree.
 
     The value returned is the coarser solve of the first pair that agrees, its
-    error estimate ``2 |v_coarse - v_fine| + eps n_coarse^2 |v_coarse|``:
+    error estimate ``max(2 |v_coarse - v_fine|, eps n_coarse^2 |v_coarse|)`` (or
+    their sum with ``additive``):
     the finer solve validates the coarser one (the difference bounds the
     coarser truncation error under spectral convergence); the second term is
     the round-off floor of collocation with a second-derivative matrix,
@@ -204,9 +206,11 @@ def adaptive(
         v = float(d.values[i].real)
         if prev is not None:
             pv, pn, pd, pi = prev
-            # the difference bounds the coarse truncation error; round-off of the two
-            # solves adds to it (a sum, not a max: measured to matter for size/A < 1)
-            err = 2.0 * abs(v - pv) + (floor(pn, pv) if floor else EPS * pn * pn * abs(pv))
+            # the difference bounds the coarse truncation error; with ``additive`` the
+            # round-off floor is added rather than maxed (needed where round-off
+            # dominates both solves: measured for size/A < 1)
+            fl = floor(pn, pv) if floor else EPS * pn * pn * abs(pv)
+            err = 2.0 * abs(v - pv) + fl if additive else max(2.0 * abs(v - pv), fl)
             last = (pv, err, pn)
             if err <= rtol * abs(pv):
                 return Adaptive(pv, err, pn, pd, pi)
