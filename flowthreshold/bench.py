@@ -46,7 +46,8 @@ class LocusTiming:
     seconds: float  # median of warm repeats, whole locus
     worst_relative_error: float  # largest error estimate / excess along the locus
     methods: str  # routes auto used
-    baseline_seconds: float | None  # baseline per threshold (median over the bench sizes it solved) x points
+    baseline_seconds: float | None  # baseline per threshold (median over the bench sizes in the locus range
+    # where it was right to 1e-10) x points; None if it was right at none of them
     speedup: float | None
 
 
@@ -171,8 +172,7 @@ def run_bench(configurations=None, sizes=BENCH_SIZES, timeout: float = 30.0, loc
     for k, (name, size, label, fn) in enumerate(jobs):
         ref = refs[(name, size)]
         try:
-            with np.errstate(all="raise"):
-                value, sec, rep = _time(fn, timeout)
+            value, sec, rep = _time(fn, timeout)
             err = abs(value - ref) / ref
             rows.append(BenchRow(name, BENCH_CASES[name], size, label, err, sec, rep, "ok"))
         except _Timeout:
@@ -194,8 +194,10 @@ def run_bench(configurations=None, sizes=BENCH_SIZES, timeout: float = 30.0, loc
                 times.append(time.perf_counter() - t0)
             worst = float(np.max(L.error_estimates / L.excess))
             methods = ", ".join(sorted({r.method for r in L.results}))
+            # the baseline's time where it got the right answer (equal accuracy: <= 1e-10)
             base = [r.seconds for r in rows if r.configuration == name and r.method.startswith("baseline")
-                    and r.seconds is not None and LOCUS_SIZES[0] <= r.size <= LOCUS_SIZES[1]]
+                    and r.relative_error is not None and r.relative_error <= 1e-10
+                    and LOCUS_SIZES[0] <= r.size <= LOCUS_SIZES[1]]
             bsec = statistics.median(base) * grid.size if base else None
             sec = statistics.median(times)
             timings.append(LocusTiming(name, grid.size, sec, worst, methods, bsec, bsec / sec if bsec else None))

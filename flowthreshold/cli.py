@@ -540,6 +540,15 @@ def bench(
                   "" if r.seconds is None else _ms(r.seconds), r.status)
     con = _console()
     con.print(t)
+    from .bench import summary
+
+    t = Table(title="summary per method over the sizes (worst relative error, median time, failures)")
+    for col in ("configuration", "method", "worst error", "median time", "failed"):
+        t.add_column(col, no_wrap=True)
+    for (name, m), v in summary(B).items():
+        t.add_row(name, m, f"{v['max_error']:.1e}", "" if v["median_seconds"] != v["median_seconds"] else
+                  _ms(v["median_seconds"]), str(v["failures"]) if v["failures"] else "")
+    con.print(t)
     if B.loci:
         t = Table(title="200-point locus, sizes geomspace(5, 500), --method auto (warm, in-process)")
         for col in ("configuration", "locus time", "per point", "worst est. rel. error", "routes",
@@ -548,7 +557,8 @@ def bench(
         for L in B.loci:
             t.add_row(L.configuration, _ms(L.seconds), _ms(L.seconds / L.points), f"{L.worst_relative_error:.1e}",
                       L.methods, "" if L.baseline_seconds is None else f"{L.baseline_seconds:.3g} s",
-                      "" if L.speedup is None else f"{L.speedup:,.0f}x", "yes" if L.seconds <= 0.05 else
+                      "baseline never right" if L.speedup is None else f"{L.speedup:,.0f}x",
+                      "yes" if L.seconds <= 0.05 else
                       f"no ({L.seconds / 0.05:.1f}x over)")
         con.print(t)
     con.print(f"machine: {B.machine}")

@@ -117,3 +117,19 @@ def test_huge_sizes_beyond_the_matrix_stay_finite():
     for config in ("incline", "chute", "annular", "shear-gravity"):
         r = ft.threshold(config, 1e15)
         assert 0 < r.excess < 1e-9 and r.error_estimate <= 1e-10 * r.excess
+
+
+def test_generic_solver_resolves_thin_layers():
+    """Tiny A (1e-3) is a singular perturbation: the mode is a layer of width
+    ~ (A^2 size)^(1/3) at the wall.  The generic solver cuts the domain where
+    the WKB decay from the layer reaches exp(-22) (and measures the cut by moving
+    it to exp(-33)), so the layer is resolved: every configuration and wall at
+    size/A = 1e3 to 1e7, against the references, <= 1e-10 with honest estimates."""
+    rows = [r for r in ROWS if r["A"] == "1e-3" and r["size"] in ("1", "1e2", "1e4") and r["mu_s"] == "0.272"]
+    assert len(rows) == 24
+    for row in rows:
+        bc, surface = _walls(row)
+        r = ft.threshold(row["configuration"], float(row["size"]), _material(row), bc=bc, surface=surface,
+                         method="eigen")
+        ref = float(row["excess"])
+        assert abs(r.excess - ref) <= min(r.error_estimate, 1e-10 * ref), row

@@ -51,26 +51,29 @@ class _Disc:
     ``weight`` (a callable of x, or None) turns the problem into the pencil
     A^2 lap g + S g = sigma (-weight) g of a threshold along a parameter."""
 
-    def __init__(self, p: StabilityProblem, X: float, weight: Callable | None = None):
+    def __init__(self, p: StabilityProblem, X: float, weight: Callable | None = None, lo: float | None = None):
         self.p = p
         self.weight = weight
         a = p.domain[0]
+        self.cut_left = lo is not None and lo > a  # a Dirichlet cut replaces the left end
+        self.cut_right = X < p.domain[1]
+        start = lo if self.cut_left else a
         x0 = p.singular_point
         if x0 is None and p.m and a > 0:
             x0 = 0.0
         self.x0 = x0
         if x0 is not None:  # x = x0 + (a - x0) e^u
             c = a - x0
-            self.u0, self.u1 = 0.0, math.log((X - x0) / c)
+            self.u0, self.u1 = math.log((start - x0) / c), math.log((X - x0) / c)
             self.x = lambda u: x0 + c * np.exp(u)
             self.dx = lambda u: c * np.exp(u)
             to_u = lambda x: math.log((x - x0) / c)  # noqa: E731
         else:
-            self.u0, self.u1 = a, X
+            self.u0, self.u1 = start, X
             self.x = lambda u: u
             self.dx = lambda u: np.ones_like(u)
             to_u = float
-        self.breaks = tuple(to_u(x) for x in p.breakpoints if x < X)
+        self.breaks = tuple(to_u(x) for x in p.breakpoints if start < x < X)
         self.A2 = p.material.A ** 2
 
     def coeffs(self, u):
@@ -89,6 +92,8 @@ class _Disc:
         return a2, a1, self.p.source(x), w
 
     def bc(self, bc, end):
+        if (end == 0 and self.cut_left) or (end == 1 and self.cut_right):
+            return (1.0, 0.0)  # a WKB cut: the mode has decayed by exp(-22) there
         if bc.kind == "neumann":
             return (0.0, 1.0)
         if bc.kind in ("dirichlet", "decay"):
@@ -134,6 +139,35 @@ def _initial_cut(p: StabilityProblem) -> float:
     return float(grid[k])
 
 
+def window(p: StabilityProblem, gamma: float = GAMMA) -> tuple[float, float]:
+    """The part of the domain the ground state lives on: an infinite end is cut
+    (``_initial_cut``); a finite end is cut where the WKB decay exponent
+    int sqrt(-S)/A dx from the region where S is largest has reached ``gamma``,
+    if the end lies beyond 1.5 ``gamma`` (a thin layer in a wide domain, e.g. a
+    wide chute or a tiny A).  The cut is Dirichlet; its effect is measured by
+    the caller (cut at 1.5 gamma and compare)."""
+    a, b = p.domain
+    if math.isinf(b):
+        return a, (_initial_cut(p) if gamma == GAMMA else a + 2 * (_initial_cut(p) - a))
+    A = p.material.A
+    span = b - a
+    g = np.geomspace(1e-12, 0.5, 1500)
+    x = np.unique(np.concatenate([a + span * g, b - span * g, np.linspace(a, b, 2001)]))
+    S = p.source(x)
+    top = float(np.max(S))
+    core = np.nonzero(S >= min(0.0, top))[0]
+    q = np.sqrt(np.maximum(-S, 0.0)) / A
+    cum = np.concatenate([[0.0], np.cumsum(0.5 * (q[1:] + q[:-1]) * np.diff(x))])
+    lo, hi = a, b
+    left = cum[core[0]] - cum  # decay from the core's left edge towards a
+    if left[0] > 1.5 * gamma:
+        lo = float(x[np.nonzero(left <= gamma)[0][0]])
+    right = cum - cum[core[-1]]
+    if right[-1] > 1.5 * gamma:
+        hi = float(x[np.nonzero(right <= gamma)[0][-1]])
+    return lo, hi
+
+
 def growth_rate(p: StabilityProblem, rtol: float = 1e-10, n_eigs: int = 1, atol: float | None = None) -> EigenResult:
     """Largest eigenvalue of L with its eigenfunction, at adaptive resolution.
 
@@ -144,22 +178,25 @@ def growth_rate(p: StabilityProblem, rtol: float = 1e-10, n_eigs: int = 1, atol:
     resolutions) are rejected by the same comparison.
     """
     a, b = p.domain
-    X = _initial_cut(p) if math.isinf(b) else b
-    res = _adaptive_growth(p, X, rtol, n_eigs, atol)
-    if math.isinf(b):
-        res2 = _adaptive_growth(p, a + 2 * (X - a), rtol, n_eigs, atol)
+    lo, X = window(p)
+    res = _adaptive_growth(p, X, rtol, n_eigs, atol, lo)
+    if (lo, X) != (a, b):
+        lo2, X2 = window(p, 1.5 * GAMMA) if not math.isinf(b) else (lo, a + 2 * (X - a))
+        res2 = _adaptive_growth(p, X2, rtol, n_eigs, atol, lo2)
         shift = abs(res2.growth_rate - res.growth_rate)
+        how = "doubled" if math.isinf(b) else "moved to decay exp(-33)"
         res = EigenResult(res.growth_rate, res.error_estimate + 2 * shift, res.eigenvalues, res.x,
                           res.eigenfunction, res.resolution, res.domain_used, res.converged,
-                          res.message + f"; truncation at x={X:.6g} changed lambda by {shift:.1e} when doubled")
+                          res.message + f"; truncation to {lo:.6g}:{X:.6g} changed lambda by {shift:.1e} when {how}")
     return res
 
 
-def _adaptive_growth(p: StabilityProblem, X: float, rtol: float, n_eigs: int, atol: float | None) -> EigenResult:
-    disc = _Disc(p, X)
+def _adaptive_growth(p: StabilityProblem, X: float, rtol: float, n_eigs: int, atol: float | None,
+                     lo: float | None = None) -> EigenResult:
+    disc = _Disc(p, X, lo=lo)
     probe = p.source(disc.x(np.linspace(disc.u0, disc.u1, 65)))
     # size of the operator's terms: the source and the diffusion over the domain
-    span = (X - p.domain[0]) if disc.x0 is None else (X - disc.x0)
+    span = (X - disc.x(np.array([disc.u0]))[0]) if disc.x0 is None else (X - disc.x0)
     scale = max(float(np.max(np.abs(probe))), p.material.A ** 2 / span**2, 1e-300)
     prev = None
     for n in disc.schedule():
@@ -174,7 +211,8 @@ def _adaptive_growth(p: StabilityProblem, X: float, rtol: float, n_eigs: int, at
                 # converged: within tolerance, or down to the round-off floor (the
                 # error estimate then says what was attained)
                 if err <= (atol if atol is not None else rtol * max(abs(plam), scale)) or err == floor:
-                    return _result(pd, i, plam, err, pn, disc, (p.domain[0], X), n_eigs, d.values, scale)
+                    return _result(pd, i, plam, err, pn, disc, (float(disc.x(np.array([disc.u0]))[0]), X), n_eigs,
+                                   d.values, scale)
         prev = (n, d)
     tol = f"atol={atol:.1e}" if atol is not None else f"rtol={rtol:.1e}"
     raise ConvergenceError(f"growth rate did not converge to {tol} by n={disc.schedule()[-1]} per element")

@@ -19,9 +19,10 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import ConvergenceError, InputError, NoThresholdError
+from ..special import DECAY_EXPONENT as GAMMA
 from .collocation import EPS, adaptive, pick
 from .problem import StabilityProblem
-from .solver import EigenResult, _Disc, _initial_cut, growth_rate
+from .solver import EigenResult, _Disc, growth_rate, window
 
 
 @dataclass(frozen=True)
@@ -89,35 +90,32 @@ def affine_threshold(
     mu_s = base.material.mu_s
     pos = f1 > 0
     p_min = float(np.min((mu_s - f0[pos]) / f1[pos]))  # below it S < 0 everywhere: lambda < 0
-    infinite = math.isinf(base.domain[1])
     g = guess if guess is not None else 2.0 * p_min
     for _ in range(12):
-        if infinite:
-            at_g = replace(base, field=lambda x, g=g: base.field(x) + g * direction(x))
-            X = _initial_cut(at_g)
-        else:
-            X = base.domain[1]
-        r = _pencil(base, direction, X, rtol, name)
-        if not infinite or r[0] <= g * (1 + 1e-6):
+        at_g = replace(base, field=lambda x, g=g: base.field(x) + g * direction(x))
+        lo, X = window(at_g)
+        r = _pencil(base, direction, lo, X, rtol, name)
+        cut = (lo, X) != base.domain
+        if not cut or r[0] <= g * (1 + 1e-6):
             break
         g = 1.05 * r[0]
     else:
-        raise ConvergenceError(f"the truncation of the infinite end did not settle for {name}")
+        raise ConvergenceError(f"the truncation of the domain did not settle for {name}")
     value, err, n, disc, d, i = r
     msg = f"generalized eigenproblem converged at n={n}"
-    if infinite:
-        X2 = base.domain[0] + 2 * (X - base.domain[0])
-        v2 = _pencil(base, direction, X2, rtol, name)[0]
+    if cut:  # measure the truncation: cut at decay exp(-33) (finite) or twice as far (infinite)
+        lo2, X2 = window(at_g, 1.5 * GAMMA)
+        v2 = _pencil(base, direction, lo2, X2, rtol, name)[0]
         shift = abs(v2 - value)
         err += 2 * shift
-        msg += f"; truncation at x={X:.6g} changed {name} by {shift:.1e} when doubled"
+        msg += f"; truncation to {lo:.6g}:{X:.6g} changed {name} by {shift:.1e} when moved out"
     xs, gs = _mode(disc, d, i)
     return ParameterThreshold(name, value, err, "generalized eigenproblem", n, xs, gs,
-                              (base.domain[0], X), err <= max(rtol * abs(value), 64 * EPS * abs(value)), msg)
+                              (lo, X), err <= max(rtol * abs(value), 64 * EPS * abs(value)), msg)
 
 
-def _pencil(base, direction, X, rtol, name):
-    disc = _Disc(base, X, weight=direction)
+def _pencil(base, direction, lo, X, rtol, name):
+    disc = _Disc(base, X, weight=direction, lo=lo)
     d0 = {}
 
     def build(n):
@@ -127,7 +125,7 @@ def _pencil(base, direction, X, rtol, name):
     # round-off floor: eps n^2 times the larger of the eigenvalue and the diffusion
     # scale A^2/span^2 (M is near-singular when diffusion dominates, e.g. a narrow
     # Neumann chute); the factor 8 covers what was measured (<= 6.4 at W/d = 1)
-    D = base.material.A ** 2 / (X - base.domain[0]) ** 2
+    D = base.material.A ** 2 / (X - lo) ** 2
     floor = lambda n, v: 8.0 * EPS * n * n * max(abs(v), D)  # noqa: E731
     r = adaptive(build, "smallest_positive", rtol, schedule=disc.schedule(), what=f"threshold in {name}", floor=floor)
     return r.value, r.error, r.n, disc, r.disc, r.index
@@ -135,12 +133,10 @@ def _pencil(base, direction, X, rtol, name):
 
 def affine_threshold_at(base: StabilityProblem, direction: Callable, n: int, guess: float) -> float:
     """The pencil's threshold at one fixed resolution ``n`` (no adaptivity, no
-    error estimate): what the work-precision benchmark times.  An infinite end is
-    cut for the field at ``guess`` (>= the threshold)."""
-    X = base.domain[1]
-    if math.isinf(X):
-        X = _initial_cut(replace(base, field=lambda x: base.field(x) + guess * direction(x)))
-    d = _Disc(base, X, weight=direction).solve(n, vectors=False)
+    error estimate): what the work-precision benchmark times.  The domain is
+    cut (``window``) for the field at ``guess`` (>= the threshold)."""
+    lo, X = window(replace(base, field=lambda x: base.field(x) + guess * direction(x)))
+    d = _Disc(base, X, weight=direction, lo=lo).solve(n, vectors=False)
     i = pick(d.values, "smallest_positive")
     if i < 0:
         raise ConvergenceError(f"no positive threshold eigenvalue at n={n}")
