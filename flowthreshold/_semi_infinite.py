@@ -69,7 +69,7 @@ LOCUS_PAIR = (32, 48)
 def spectral_many(sizes, spec_of: Callable[[float], PencilSpec], scalar: Callable[[float], Solve]) -> list:
     """The thresholds of a locus, all sizes at once.
 
-    Anchor sizes (ratio <= 3) are solved one by one (``scalar``, dense
+    Anchor sizes (ratio <= 4) are solved one by one (``scalar``, dense
     eigenvalues).  Every other size gets a shift and a cut interpolated in
     log-log between its two anchors (the excess is a smooth power of size, so
     the shift is within a few per cent of the root, far nearer it than the
@@ -90,11 +90,12 @@ def spectral_many(sizes, spec_of: Callable[[float], PencilSpec], scalar: Callabl
     if W.size < 8:
         return out
     lo, hi = float(W.min()), float(W.max())
-    anchors = np.geomspace(lo, hi, max(3, math.ceil(math.log(hi / lo) / math.log(3.0)) + 1))
+    anchors = np.geomspace(lo, hi, max(3, math.ceil(math.log(hi / lo) / math.log(4.0)) + 1))
     try:
-        ea = np.array([scalar(float(a)).excess for a in anchors])
+        solved = [scalar(float(a)) for a in anchors]
     except ConvergenceError:
         return out
+    ea = np.array([r.excess for r in solved])
     Ua = np.array([spec_of(float(a)).cut(1.05 * e) for a, e in zip(anchors, ea, strict=True)])
     logW, loga = np.log(W), np.log(anchors)
     pred = np.exp(np.interp(logW, loga, np.log(ea)))
@@ -112,6 +113,9 @@ def spectral_many(sizes, spec_of: Callable[[float], PencilSpec], scalar: Callabl
     for i in np.nonzero(ok)[0]:
         if specs[i].decay(float(U[i]), float(s32[i])) >= DECAY_EXPONENT:
             out[i] = Solve(float(s32[i]), float(err[i]), "spectral", LOCUS_PAIR[0])
+    for a, r in zip(anchors, solved, strict=True):  # the end points are anchors: keep their full solves
+        for i in np.nonzero(W == a)[0]:
+            out[i] = r
     return out
 
 

@@ -230,8 +230,13 @@ def plot(bench: Bench, path: str) -> None:
     names = list(dict.fromkeys(r.configuration for r in bench.rows))
     methods = list(dict.fromkeys(r.method for r in bench.rows))
     markers = "osD^v<>ph*XP"
-    fig, axes = plt.subplots(1, len(names), figsize=(4.2 * len(names), 4.2), sharey=True, squeeze=False)
-    for ax, name in zip(axes[0], names, strict=True):
+    ncol = min(2, len(names))
+    nrow = -(-len(names) // ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(5.2 * ncol, 4.0 * nrow), sharey=True, squeeze=False)
+    flat = list(axes.flat)
+    for ax in flat[len(names):]:
+        ax.set_visible(False)
+    for ax, name in zip(flat, names, strict=False):
         for k, m in enumerate(methods):
             pts = [(r.seconds, max(r.relative_error, 1e-17)) for r in bench.rows
                    if r.configuration == name and r.method == m and r.seconds is not None]
@@ -241,10 +246,18 @@ def plot(bench: Bench, path: str) -> None:
         ax.set_title(name)
         ax.set_xlabel("wall time per threshold [s]")
         ax.grid(True, which="major", alpha=0.3)
-    axes[0][0].set_ylabel("relative error of the excess (floor 1e-17)")
-    axes[0][-1].legend(fontsize=7, loc="best")
-    fig.suptitle(f"work-precision, sizes {', '.join(f'{s:g}' for s in sorted({r.size for r in bench.rows}))}")
-    fig.tight_layout()
+    for row in axes:
+        row[0].set_ylabel("relative error of the excess\n(exact agreement drawn at 1e-17)")
+    handles, labels = flat[0].get_legend_handles_labels()
+    for ax in flat[1:len(names)]:
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            if lab not in labels:
+                handles.append(h)
+                labels.append(lab)
+    fig.legend(handles, labels, loc="lower center", ncol=5, fontsize=8, frameon=False)
+    fig.suptitle(f"error against run time, sizes {', '.join(f'{s:g}' for s in sorted({r.size for r in bench.rows}))}"
+                 f" (disks, default walls)\n{bench.machine}", fontsize=9)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     from .plots import save
 
     save(fig, path)
