@@ -63,6 +63,32 @@ def spectral_threshold(name: str, size: float, rtol: float, spec: PencilSpec) ->
     raise ConvergenceError(f"{name}: the domain cut did not settle for size {size:g}")
 
 
+def routes(name: str, pencil: Callable, charfun: Callable):
+    """The three routes of a semi-infinite configuration from its pencil and its
+    mpmath characteristic function: (spectral, locus_many, mp_closed)."""
+
+    def spectral(size: float, material, bc: str, rtol: float) -> Solve:
+        return spectral_threshold(name, size, rtol, pencil(size, material, bc))
+
+    def locus_many(sizes, material, bc: str) -> list:
+        return spectral_many(sizes, lambda s: pencil(s, material, bc), lambda s: spectral(s, material, bc, 1e-12))
+
+    def mp_closed(size: float, material, bc: str, dps: int = 30) -> Solve:
+        """The thesis' closed form (``charfun``) with mpmath at ``dps`` digits,
+        rooted next to the spectral root.  Error estimate: bracket + 10^(4-dps)
+        relative."""
+        import mpmath as mp
+
+        from .special import mp_threshold
+
+        start = spectral(size, material, bc, 1e-7)  # a start only: the bracket is 100x its error
+        with mp.workdps(dps):
+            F = charfun(size, material, bc)
+        return mp_threshold(F, start, dps)
+
+    return spectral, locus_many, mp_closed
+
+
 LOCUS_PAIR = (32, 48)
 
 

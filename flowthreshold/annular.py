@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 
 from ._base import Configuration, Solve
-from ._semi_infinite import PencilSpec, spectral_many, spectral_threshold
+from ._semi_infinite import PencilSpec, routes
 from .errors import InputError
 from .materials import Material
 from .special import DECAY_EXPONENT, airy_zero, annular_cut, annular_decay
@@ -47,27 +47,6 @@ def pencil(size: float, material: Material, bc: str) -> PencilSpec:
     )
 
 
-def spectral(size: float, material: Material, bc: str, rtol: float) -> Solve:
-    return spectral_threshold("annular", size, rtol, pencil(size, material, bc))
-
-
-def locus_many(sizes, material: Material, bc: str) -> list:
-    return spectral_many(sizes, lambda s: pencil(s, material, bc), lambda s: spectral(s, material, bc, 1e-12))
-
-
-def mp_closed(size: float, material: Material, bc: str, dps: int = 30) -> Solve:
-    """Thesis eq. (3.16) with mpmath ``besselk`` at ``dps`` digits, rooted next to
-    the spectral root.  Error estimate: bracket + 10^(4-dps) relative."""
-    import mpmath as mp
-
-    from .special import mp_threshold
-
-    start = spectral(size, material, bc, 1e-7)  # a start only: the bracket is 100x its error
-    with mp.workdps(dps):
-        F = charfun(size, material, bc)
-    return mp_threshold(F, start, dps)
-
-
 def charfun(size: float, material: Material, bc: str):
     """Eq. (3.16) as an mpmath function of the excess e, at the current precision:
     -2 K'_{i alpha}(x) = K_{i alpha - 1}(x) + K_{i alpha + 1}(x) (Neumann) or K_{i alpha}(x)."""
@@ -84,6 +63,9 @@ def charfun(size: float, material: Material, bc: str):
         return mp.re(mp.besselk(nu, x))
 
     return F
+
+
+spectral, locus_many, mp_closed = routes("annular", pencil, charfun)
 
 
 def solve(size: float, material: Material, bc: str, method: str, rtol: float, surface=None) -> Solve:

@@ -561,6 +561,11 @@ def bench(
                       "yes" if L.seconds <= 0.05 else
                       f"no ({L.seconds / 0.05:.1f}x over)")
         con.print(t)
+        short = [f"{L.configuration} {1000 / L.speedup:.1f}x" for L in B.loci if L.speedup and L.speedup < 1000]
+        if short:
+            con.print("short of 1000x the baseline: " + ", ".join(short) + ". Where the baseline is right (small "
+                      "sizes) mpmath's series converge fast, while each point here costs dense LAPACK solves and "
+                      "Python-level result objects (~8 us); beyond, the baseline fails or finds a wrong root.")
     con.print(f"machine: {B.machine}")
 
 

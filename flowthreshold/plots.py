@@ -130,7 +130,7 @@ def plot_phase(P, path: str) -> None:
     fig.colorbar(mesh, ax=ax, label=r"growth rate $\lambda$ [1/t$_0$]")
     if lam.min() < 0 < lam.max() and min(lam.shape) > 1:
         ax.contour(P.mu_walls, P.sizes, lam, levels=[0.0], colors="k", linewidths=1.5)
-    ax.plot(P.thresholds, P.sizes, "w--", lw=1, label="threshold (closed form)")
+    ax.plot(P.thresholds, P.sizes, "w--", lw=1, label="threshold (default route)")
     xl, yl = _axis_label(P.configuration)
     ax.set_xlabel(xl)
     ax.set_ylabel(yl)

@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 
 from ._base import Configuration, Solve
-from ._semi_infinite import PencilSpec, spectral_many, spectral_threshold
+from ._semi_infinite import PencilSpec, routes
 from .errors import InputError
 from .materials import Material
 from .special import DECAY_EXPONENT, airy_zero, shear_cut, shear_decay
@@ -55,27 +55,6 @@ def pencil(size: float, material: Material, bc: str) -> PencilSpec:
     )
 
 
-def spectral(size: float, material: Material, bc: str, rtol: float) -> Solve:
-    return spectral_threshold("shear-gravity", size, rtol, pencil(size, material, bc))
-
-
-def locus_many(sizes, material: Material, bc: str) -> list:
-    return spectral_many(sizes, lambda s: pencil(s, material, bc), lambda s: spectral(s, material, bc, 1e-12))
-
-
-def mp_closed(size: float, material: Material, bc: str, dps: int = 30) -> Solve:
-    """Thesis eq. (3.12) with mpmath ``whitw`` at ``dps`` digits, rooted next to
-    the spectral root.  Error estimate: bracket + 10^(4-dps) relative."""
-    import mpmath as mp
-
-    from .special import mp_threshold
-
-    start = spectral(size, material, bc, 1e-7)  # a start only: the bracket is 100x its error
-    with mp.workdps(dps):
-        F = charfun(size, material, bc)
-    return mp_threshold(F, start, dps)
-
-
 def charfun(size: float, material: Material, bc: str):
     """Eq. (3.12) as an mpmath function of the excess e, at the current precision."""
     import mpmath as mp
@@ -91,6 +70,9 @@ def charfun(size: float, material: Material, bc: str):
         return mp.whitw(k, 0.5, z0)
 
     return F
+
+
+spectral, locus_many, mp_closed = routes("shear-gravity", pencil, charfun)
 
 
 def solve(size: float, material: Material, bc: str, method: str, rtol: float, surface=None) -> Solve:
