@@ -23,6 +23,10 @@ def get_configuration(name: str) -> Configuration:
         raise InputError(f"configuration={name!r} is not known; allowed: {', '.join(CONFIGURATIONS)}") from None
 
 
+SCALED_SIZE_RANGE = (1e-4, 1e15)
+"""size/(A d) accepted: references cover 1e-3 to 1e9, the double-precision
+routes were checked finite and consistent to 1e15 (excess ~1e-10) and 1e-4."""
+
 DEFAULT_RTOL = 1e-12
 EXTREME_RTOL = 1e-10
 """Default tolerances: 1e-12 on the excess, 1e-10 for the generic solver and at
@@ -31,7 +35,17 @@ limited by round-off (measured 3e-12 to 1e-8 for small l/(A d)) and auto would
 otherwise fall back to mpmath at 10-100x the cost."""
 
 
-def default_rtol(size: float, material: Material, method: str) -> float:
+def check_scaled_size(size: float, material: Material) -> None:
+    s = size / material.A
+    lo, hi = SCALED_SIZE_RANGE
+    if not lo <= s <= hi:
+        raise InputError(f"size={size:g} is out of range for A={material.A:g}: size/A={s:.3g}; allowed: "
+                         f"{lo:g} <= size/A <= {hi:g}, i.e. {lo * material.A:.3g} <= size <= {hi * material.A:.3g}")
+
+
+def default_rtol(size: float, material: Material, method: str, cfg: Configuration | None = None) -> float:
+    if method == "auto" and cfg is not None and cfg.auto_chain(material) == ("eigen",):
+        method = "eigen"  # auto means the generic solver here (the Jop law off the incline)
     s = size / material.A
     return EXTREME_RTOL if (method == "eigen" or not 1.0 <= s <= 1e5) else DEFAULT_RTOL
 
@@ -121,9 +135,10 @@ def threshold(
     size = check_positive("size", size)
     if not isinstance(material, Material):
         raise InputError(f"material={material!r} is not a Material")
+    check_scaled_size(size, material)
     bc, surface, rtol = _check_common(cfg, bc, surface, method, rtol)
     if rtol is None:
-        rtol = default_rtol(size, material, "eigen" if outer is not None else method)
+        rtol = default_rtol(size, material, "eigen" if outer is not None else method, cfg)
     if outer is None:
         s = solve(cfg, size, material, bc, method, rtol, surface)
     else:
@@ -233,13 +248,24 @@ def critical_size(
 
     # excess(size) ~ C size^power: invert the leading law for a start
     e1 = cfg.asymptotic(1.0, material, bc, surface)
-    guess = (excess / e1) ** (1.0 / cfg.power)
+    smin, smax = (v * material.A for v in SCALED_SIZE_RANGE)
+    out_of_range = InputError(
+        f"mu_wall={mu_wall!r} gives a critical size outside {smin:.3g} <= size <= {smax:.3g} (size/A from "
+        f"{SCALED_SIZE_RANGE[0]:g} to {SCALED_SIZE_RANGE[1]:g}); allowed: mu_wall between the thresholds at those sizes")
+    try:
+        guess = (excess / e1) ** (1.0 / cfg.power)
+    except (OverflowError, ZeroDivisionError):
+        guess = math.inf
+    if not (smin * 1e-3 < guess < smax * 1e3):
+        raise out_of_range
     last = {}
     tol = rtol
 
     def f(logsize):
         size = math.exp(logsize)
-        r = solve(cfg, size, material, bc, method, tol or default_rtol(size, material, method), surface)
+        if not smin <= size <= smax:
+            raise out_of_range
+        r = solve(cfg, size, material, bc, method, tol or default_rtol(size, material, method, cfg), surface)
         last[logsize] = r
         return math.log(r.excess) - math.log(excess)
 
@@ -260,7 +286,8 @@ def critical_size(
         raise ConvergenceError(f"{cfg.name}: could not bracket the critical size for mu_wall={mu_wall:g}")
     x = brentq(f, lo, hi, xtol=1e-14, rtol=8.9e-16)
     size = math.exp(x)
-    r = last.get(x) or solve(cfg, size, material, bc, method, tol or default_rtol(size, material, method), surface)
+    check_scaled_size(size, material)
+    r = last.get(x) or solve(cfg, size, material, bc, method, tol or default_rtol(size, material, method, cfg), surface)
     # slope d log e / d log size from the final bracket, to map the threshold error
     h = 1e-4
     slope = (f(x + h) - f(x - h)) / (2 * h)

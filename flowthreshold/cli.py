@@ -616,6 +616,10 @@ def main(argv: list[str] | None = None) -> int:
     except FlowThresholdError as e:
         print(f"error: {e}", file=sys.stderr)
         return e.exit_code
+    except (ArithmeticError, ValueError) as e:  # last resort: a numerical failure no check foresaw
+        msg = " ".join(str(e).split()) or type(e).__name__
+        print(f"error: the computation failed ({type(e).__name__}: {msg}); no result was written", file=sys.stderr)
+        return 1
     except BrokenPipeError:
         return 0
     return 0

@@ -128,7 +128,7 @@ def _batch(cfg, sizes, material, bc, method, surface, rtol) -> list:
     extra = (surface,) if cfg.name == "incline" else ()
     out = []
     for s, r in zip(sizes, cfg.solve_many(sizes, material, bc, *extra), strict=True):
-        t = tol if tol is not None else default_rtol(float(s), material, method)
+        t = tol if tol is not None else default_rtol(float(s), material, method, cfg)
         out.append(make_result(cfg, float(s), material, bc, surface, r) if r and r.error <= t * r.excess else None)
     return out
 

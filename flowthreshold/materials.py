@@ -7,6 +7,12 @@ from dataclasses import dataclass, replace
 
 from .errors import InputError, check_positive
 
+MU_S_RANGE = (1e-4, 10.0)
+"""mu_s accepted: the references cover 1e-3 to 1; a decade beyond each end is
+accepted (the tests check finite, consistent answers there)."""
+A_RANGE = (1e-6, 1e3)
+"""A accepted; what matters is size/(A d), checked against SCALED_SIZE_RANGE."""
+
 
 @dataclass(frozen=True)
 class Material:
@@ -44,6 +50,11 @@ class Material:
     def __post_init__(self) -> None:
         object.__setattr__(self, "mu_s", check_positive("mu_s", self.mu_s))
         object.__setattr__(self, "A", check_positive("A", self.A))
+        if not MU_S_RANGE[0] <= self.mu_s <= MU_S_RANGE[1]:
+            raise InputError(f"mu_s={self.mu_s:g} is out of range; allowed: {MU_S_RANGE[0]:g} <= mu_s <= "
+                             f"{MU_S_RANGE[1]:g} (the range the tool is tested on)")
+        if not A_RANGE[0] <= self.A <= A_RANGE[1]:
+            raise InputError(f"A={self.A:g} is out of range; allowed: {A_RANGE[0]:g} <= A <= {A_RANGE[1]:g}")
         if self.law not in ("linear", "jop"):
             raise InputError(f"law={self.law!r} is not known; allowed: linear, jop")
         for key in ("b", "I0", "mu_valid_max"):

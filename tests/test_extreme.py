@@ -113,10 +113,13 @@ def test_mu_wall_a_hair_above_mu_s(config):
     assert t.excess == pytest.approx(mu_w - 0.272, rel=1e-7)
 
 
-def test_huge_sizes_beyond_the_matrix_stay_finite():
+def test_huge_sizes_beyond_the_matrix_stay_finite_then_are_refused():
     for config in ("incline", "chute", "annular", "shear-gravity"):
-        r = ft.threshold(config, 1e15)
+        r = ft.threshold(config, 9e14)  # size/A = 1e15, the upper end accepted
         assert 0 < r.excess < 1e-9 and r.error_estimate <= 1e-10 * r.excess
+        for size in (1e16, 1e-5):
+            with pytest.raises(ft.InputError, match="allowed: 0.0001 <= size/A <= 1e"):
+                ft.threshold(config, size)
 
 
 def test_generic_solver_resolves_thin_layers():

@@ -54,9 +54,33 @@ def solve_configuration(name: str, size: float, material: Material, bc: str, rto
         base = problem_for(name, size, material.mu_s, material, bc, surface, outer)
         r = affine_threshold(base, shape, rtol=rtol, name="excess", guess=1.5 * e_as)
     else:
-        lo, hi = 0.05 * e_as, min(5.0 * e_as, 0.999 * (material.mu_2 - material.mu_s))
+        # start from the linear-law threshold E mapped as on the incline, e = E dmu/(dmu + E):
+        # a tight bracket keeps mu_wall away from mu_2, where the Jop source is stiff
+        from ..errors import ConvergenceError, NoThresholdError
+        from ..materials import Material as _M
+
+        dmu = material.mu_2 - material.mu_s
+        lin = _M("linear", material.mu_s, material.A)
+        E = solve_configuration(name, size, lin, bc, 1e-6, surface, outer).excess
+        guess = E * dmu / (dmu + E)
         mk = lambda e: problem_for(name, size, material.mu_s + e, material, bc, surface, outer)  # noqa: E731
-        r = threshold_in(mk, (lo, hi), rtol=rtol, name="excess")
+        lo, hi = 0.7 * guess, min(1.5 * guess, 0.999 * dmu)
+        for _ in range(6):
+            try:
+                r = threshold_in(mk, (lo, hi), rtol=rtol, name="excess")
+                break
+            except ConvergenceError as exc:
+                raise ConvergenceError(
+                    f"{name} with the Jop law at size {size:g}: {exc}; near the threshold guess mu_wall ~ "
+                    f"{material.mu_s + guess:.4g} the source dmu (mu - mu_s)/(mu_2 - mu) is stiff (mu_2 = "
+                    f"{material.mu_2:g}), which the generic solver could not resolve") from None
+            except NoThresholdError as exc:
+                if "negative" in str(exc):  # no flow even at hi: move up
+                    lo, hi = hi, min(hi + 2 * (hi - lo), hi + 0.5 * (0.999 * dmu - hi))
+                else:
+                    lo, hi = 0.5 * lo, lo
+        else:
+            raise NoThresholdError(f"{name}: no Jop-law threshold found below mu_2={material.mu_2:g}")
     return Solve(float(r.value), float(r.error_estimate), "eigen", r.resolution)
 
 

@@ -80,6 +80,10 @@ class StabilityProblem:
             raise InputError(f"domain start a={a!r} is out of range; allowed: a finite number")
         if not (a < b) or math.isnan(b):
             raise InputError(f"domain {a:g}:{b:g} is empty; allowed: a < b (b may be inf)")
+        for end in (a, b):
+            if math.isfinite(end) and abs(end) > 1e12:
+                raise InputError(f"domain end {end:g} is out of range; allowed: |x| <= 1e12 grain diameters "
+                                 "(b may be inf)")
         object.__setattr__(self, "domain", (a, b))
         if self.geometry not in GEOMETRIES:
             raise InputError(f"geometry={self.geometry!r} is not known; allowed: {', '.join(GEOMETRIES)}")

@@ -23,7 +23,7 @@ class EigenResult:
     ``growth_rate`` is the largest eigenvalue lambda of L (in units of 1/t0);
     ``error_estimate`` is absolute: twice the difference between the two
     agreeing resolutions, floored at eps n^2 max|L| (round-off), plus the
-    measured change from doubling the truncation of an infinite end.
+    measured change from moving a domain cut out (WKB decay exp(-22) to exp(-33)).
     ``eigenfunction`` is the ground state on ``x`` (max |g| = 1, positive).
     """
 
@@ -115,10 +115,17 @@ class _Disc:
         return sched if len(sched) >= 2 else (6, 8)
 
 
-def _initial_cut(p: StabilityProblem) -> float:
-    """Truncation point of an infinite end: beyond the last x where S > 0 (on a
-    geometric probe grid), far enough that the WKB exponent int sqrt(-S)/A dx
-    reaches GAMMA."""
+def s_infinity(p: StabilityProblem) -> float:
+    """S far out on an infinite end (the top of the continuous spectrum)."""
+    a = p.domain[0]
+    far = a + max(abs(a), p.material.A, 1.0) * 1e8
+    return float(p.source(np.array([far]))[0])
+
+
+def _initial_cut(p: StabilityProblem, level: float = 0.0, gamma: float = GAMMA) -> float:
+    """Truncation point of an infinite end: beyond the last x where S >= level
+    (on a geometric probe grid), far enough that the WKB exponent
+    int sqrt(level - S)/A dx reaches GAMMA."""
     a = p.domain[0]
     A = p.material.A
     scale = max(abs(a), A, 1.0)
@@ -127,36 +134,38 @@ def _initial_cut(p: StabilityProblem) -> float:
     if S[-1] >= 0:
         raise InputError("the field does not decay below mu_s at infinity: no decaying ground state; "
                          "allowed: fields with mu(x) < mu_s far out")
-    pos = np.nonzero(S >= 0)[0]
+    pos = np.nonzero(S >= level)[0]
     start = probe[pos[-1]] if pos.size else a
     # integrate outward on a geometric grid from `start`
     grid = start + (max(start - a, 0) + scale) * (np.geomspace(1e-4, 1e7, 4000))
-    q = np.sqrt(np.maximum(-p.source(grid), 0.0)) / A
+    q = np.sqrt(np.maximum(level - p.source(grid), 0.0)) / A
     expo = np.concatenate([[0.0], np.cumsum(0.5 * (q[1:] + q[:-1]) * np.diff(grid))])
-    k = np.searchsorted(expo, GAMMA)
+    k = np.searchsorted(expo, gamma)
     if k >= grid.size:
         raise ConvergenceError("could not find a truncation point for the infinite end")
     return float(grid[k])
 
 
-def window(p: StabilityProblem, gamma: float = GAMMA) -> tuple[float, float]:
+def window(p: StabilityProblem, gamma: float = GAMMA, level: float = 0.0) -> tuple[float, float]:
     """The part of the domain the ground state lives on: an infinite end is cut
     (``_initial_cut``); a finite end is cut where the WKB decay exponent
-    int sqrt(-S)/A dx from the region where S is largest has reached ``gamma``,
-    if the end lies beyond 1.5 ``gamma`` (a thin layer in a wide domain, e.g. a
-    wide chute or a tiny A).  The cut is Dirichlet; its effect is measured by
-    the caller (cut at 1.5 gamma and compare)."""
+    int sqrt(level - S)/A dx from the region where S >= level (or, if S stays
+    below, where it is largest) has reached ``gamma``, if the end lies beyond
+    1.5 ``gamma`` (a thin layer in a wide domain, e.g. a wide chute or a tiny
+    A).  ``level`` is 0 for thresholds, a lower estimate of lambda for a
+    strongly growing mode.  The cut is Dirichlet; its effect is measured by the
+    caller (cut at 1.5 gamma and compare)."""
     a, b = p.domain
     if math.isinf(b):
-        return a, (_initial_cut(p) if gamma == GAMMA else a + 2 * (_initial_cut(p) - a))
+        return a, _initial_cut(p, level, gamma)
     A = p.material.A
     span = b - a
     g = np.geomspace(1e-12, 0.5, 1500)
     x = np.unique(np.concatenate([a + span * g, b - span * g, np.linspace(a, b, 2001)]))
     S = p.source(x)
     top = float(np.max(S))
-    core = np.nonzero(S >= min(0.0, top))[0]
-    q = np.sqrt(np.maximum(-S, 0.0)) / A
+    core = np.nonzero(S >= min(level, top))[0]
+    q = np.sqrt(np.maximum(level - S, 0.0)) / A
     cum = np.concatenate([[0.0], np.cumsum(0.5 * (q[1:] + q[:-1]) * np.diff(x))])
     lo, hi = a, b
     left = cum[core[0]] - cum  # decay from the core's left edge towards a
@@ -173,22 +182,58 @@ def growth_rate(p: StabilityProblem, rtol: float = 1e-10, n_eigs: int = 1, atol:
 
     Converged means two successive resolutions (32, 48, 64, 96, 128, 192) agree
     to ``rtol`` relative to max(|lambda|, max |S|) (or to ``atol`` if given); for an infinite end the
-    truncation is then doubled in length (beyond the WKB cut) and the change is
-    added to the error estimate.  Spurious modes (not persisting between
+    truncation is then moved out (WKB decay exp(-22) to exp(-33)) and the
+    change is added to the error estimate; the same holds for a cut of a finite
+    domain around a thin layer (``window``).  A mode that grows fast enough to
+    be a layer narrower than the region where S > 0 is windowed again around
+    S >= 0.9 lambda.  On an infinite end, a truncated eigenvalue at or below
+    S(inf) means no bound state: lambda is then the continuum edge S(inf).  Spurious modes (not persisting between
     resolutions) are rejected by the same comparison.
     """
     a, b = p.domain
+    level = 0.0
     lo, X = window(p)
-    res = _adaptive_growth(p, X, rtol, n_eigs, atol, lo)
+    for attempt in range(5):
+        try:
+            res = _adaptive_growth(p, X, rtol, n_eigs, atol, lo)
+            break
+        except ConvergenceError:
+            # a strongly growing mode is a layer much narrower than the region where
+            # S >= level: window again around S >= 0.9 lambda, lambda from the
+            # finest solve tried (the cut is checked below as always)
+            d = _Disc(p, X, lo=lo).solve(SCHEDULE[-1])
+            top = d.values[_real(d.values)].real
+            if attempt == 4 or top.size == 0 or not np.max(top) > level:
+                raise
+            level = 0.9 * float(np.max(top))
+            lo, X = window(p, level=level)
     if (lo, X) != (a, b):
-        lo2, X2 = window(p, 1.5 * GAMMA) if not math.isinf(b) else (lo, a + 2 * (X - a))
-        res2 = _adaptive_growth(p, X2, rtol, n_eigs, atol, lo2)
+        lo2, X2 = window(p, 1.5 * GAMMA, level)
+        res2 = _reference_solve(lambda t, a_: _adaptive_growth(p, X2, t, n_eigs, a_, lo2), rtol, atol)
         shift = abs(res2.growth_rate - res.growth_rate)
-        how = "doubled" if math.isinf(b) else "moved to decay exp(-33)"
-        res = EigenResult(res.growth_rate, res.error_estimate + 2 * shift, res.eigenvalues, res.x,
+        how = "moved out to decay exp(-33)"
+        # the solve with the farther cut is the reference (its own cut error is
+        # ~exp(-66)): |lambda - truth| <= shift + its error, and >= our own estimate
+        res = EigenResult(res.growth_rate, max(res.error_estimate, shift + res2.error_estimate), res.eigenvalues, res.x,
                           res.eigenfunction, res.resolution, res.domain_used, res.converged,
                           res.message + f"; truncation to {lo:.6g}:{X:.6g} changed lambda by {shift:.1e} when {how}")
+    if math.isinf(b):
+        edge = s_infinity(p)
+        if res.growth_rate <= edge:  # no bound state above the continuous spectrum (-inf, S(inf)]
+            res = EigenResult(edge, 0.0, (edge,), res.x, res.eigenfunction, res.resolution, res.domain_used, True,
+                              f"no bound state: the top of the spectrum is the edge of the continuous spectrum, "
+                              f"S(inf) = {edge:.6g} (the truncated problem gave {res.growth_rate:.6g})")
     return res
+
+
+def _reference_solve(run, rtol, atol=None):
+    """The solve with the farther cut, a decade tighter than the first (it is the
+    reference the first is measured against); at the first's tolerance if the
+    tighter one cannot be met."""
+    try:
+        return run(max(rtol / 10, 1e-13), None if atol is None else atol / 10)
+    except ConvergenceError:
+        return run(rtol, atol)
 
 
 def _adaptive_growth(p: StabilityProblem, X: float, rtol: float, n_eigs: int, atol: float | None,

@@ -22,7 +22,7 @@ from ..errors import ConvergenceError, InputError, NoThresholdError
 from ..special import DECAY_EXPONENT as GAMMA
 from .collocation import EPS, adaptive, pick
 from .problem import StabilityProblem
-from .solver import EigenResult, _Disc, growth_rate, window
+from .solver import EigenResult, _Disc, _reference_solve, growth_rate, window
 
 
 @dataclass(frozen=True)
@@ -71,7 +71,8 @@ def affine_threshold(
 
     For an infinite end the truncation is chosen for the field at a guess
     p_g >= p (the cut for a larger p lies farther out) and re-chosen until that
-    holds; the change from doubling it is added to the error estimate.
+    holds; the change from moving the cut out (decay exp(-22) to exp(-33)) is
+    added to the error estimate.
     """
     if base.material.law != "linear":
         raise InputError("the generalized eigenproblem needs the linear law; use threshold_in with a bracket")
@@ -105,9 +106,9 @@ def affine_threshold(
     msg = f"generalized eigenproblem converged at n={n}"
     if cut:  # measure the truncation: cut at decay exp(-33) (finite) or twice as far (infinite)
         lo2, X2 = window(at_g, 1.5 * GAMMA)
-        v2 = _pencil(base, direction, lo2, X2, rtol, name)[0]
+        v2, e2 = _reference_solve(lambda t, _a: _pencil(base, direction, lo2, X2, t, name), rtol)[:2]
         shift = abs(v2 - value)
-        err += 2 * shift
+        err = max(err, shift + e2)  # the farther cut is the reference (its cut error ~exp(-66))
         msg += f"; truncation to {lo:.6g}:{X:.6g} changed {name} by {shift:.1e} when moved out"
     xs, gs = _mode(disc, d, i)
     return ParameterThreshold(name, value, err, "generalized eigenproblem", n, xs, gs,
@@ -170,18 +171,23 @@ def threshold_in(
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise InputError(f"bracket {lo!r}:{hi!r} is not valid; allowed: finite lo < hi")
     cache: dict[float, EigenResult] = {}
-    atol = 0.05 * rtol * max(abs(lo), abs(hi))  # lambda accuracy that gives rtol on p (slope ~ 1)
+    rlo, rhi = growth_rate(make(lo), rtol=rtol), growth_rate(make(hi), rtol=rtol)
+    flo, fhi = rlo.growth_rate, rhi.growth_rate
+    if flo * fhi > 0:
+        sign = "negative (no flow)" if flo < 0 else "positive (flows)"
+        raise NoThresholdError(f"growth rate is {sign} over {name} in [{lo:g}, {hi:g}]: no threshold there")
+    # lambda accuracy that gives rtol on p: through the secant slope of lambda(p)
+    # (steep for a stiff source, e.g. the Jop law near mu_2)
+    slope0 = max(abs(fhi - flo) / (hi - lo), 1e-300)
+    atol = 0.05 * rtol * max(abs(lo), abs(hi)) * slope0
 
     def lam(v):
         r = growth_rate(make(v), rtol=rtol, atol=atol)
         cache[v] = r
         return r.growth_rate
 
-    flo, fhi = lam(lo), lam(hi)
-    if flo * fhi > 0:
-        sign = "negative (no flow)" if flo < 0 else "positive (flows)"
-        raise NoThresholdError(f"growth rate is {sign} over {name} in [{lo:g}, {hi:g}]: no threshold there")
-    root = brentq(lam, lo, hi, xtol=1e-15 * max(abs(lo), abs(hi)), rtol=4 * EPS)
+    root = brentq(lambda v: flo if v == lo else (fhi if v == hi else lam(v)), lo, hi,
+                  xtol=1e-15 * max(abs(lo), abs(hi)), rtol=4 * EPS)
     r = cache.get(root) or growth_rate(make(root), rtol=rtol, atol=atol)
     h = 1e-6 * max(abs(root), 1e-12)
     slope = (lam(root + h) - lam(root - h)) / (2 * h)
