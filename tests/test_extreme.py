@@ -136,3 +136,45 @@ def test_generic_solver_resolves_thin_layers():
                          method="eigen")
         ref = float(row["excess"])
         assert abs(r.excess - ref) <= min(r.error_estimate, 1e-10 * ref), row
+
+
+def test_growth_rate_of_a_wide_chute_is_the_airy_layer():
+    """Above threshold in a very wide chute the mode is an Airy layer at the wall
+    (derived here): with y = W/2 - x, S = (mu_w - mu_s) - G y, G = 2 mu_w/W, and
+    Neumann at y = 0, lambda = (mu_w - mu_s) - |a'_1| (A G)^(2/3) up to
+    exponentially small terms.  The generic solver re-windows the domain around
+    S >= 0.9 lambda to resolve the layer (width ~ (A^2/G)^(1/3) = 100 in 5e5)."""
+    from flowthreshold.special import AIRY_AIP_ZERO1
+    from flowthreshold.stability.configs import problem_for
+    from flowthreshold.stability.solver import growth_rate
+
+    W, mu_w, A = 1e6, 0.5, 0.9
+    exact = (mu_w - 0.272) - AIRY_AIP_ZERO1 * (A * 2 * mu_w / W) ** (2 / 3)
+    r = growth_rate(problem_for("chute", W, mu_w, ft.DISKS, "neumann"), rtol=1e-10)
+    assert abs(r.growth_rate - exact) <= max(r.error_estimate, 1e-12) <= 1e-10
+
+
+def test_no_bound_state_gives_the_continuum_edge():
+    """A field too weak to hold a mode on a semi-infinite domain: the top of the
+    spectrum is S(inf) = -mu_s, the edge of the continuous spectrum."""
+    from flowthreshold.stability.configs import problem_for
+    from flowthreshold.stability.solver import growth_rate
+
+    r = growth_rate(problem_for("annular", 1e-3, 0.3, ft.DISKS, "neumann"))
+    assert r.growth_rate == -0.272 and "continuous spectrum" in r.message
+
+
+@pytest.mark.parametrize("args,msg", [
+    (["threshold", "annular", "--size", "1e300"], "allowed: 0.0001 <= size/A <= 1e+15"),
+    (["threshold", "chute", "--size", "10", "--A", "1e-300"], "allowed: 1e-06 <= A <= 1000"),
+    (["threshold", "chute", "--size", "10", "--mu-s", "1e300"], "allowed: 0.0001 <= mu_s <= 10"),
+    (["critical-size", "chute", "--mu-wall", "1e300"], "gives a critical size outside"),
+    (["critical-size", "annular", "--mu-wall", "0.2720000000001"], "gives a critical size outside"),
+    (["eigen", "--field", "0.3", "--domain", "0:1e300"], "allowed: |x| <= 1e12"),
+])
+def test_out_of_range_input_is_refused(capsys, args, msg):
+    from flowthreshold.cli import main
+
+    rc = main(args)
+    out, err = capsys.readouterr()
+    assert rc == 2 and out == "" and msg in err and err.count("\n") == 1
