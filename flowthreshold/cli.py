@@ -415,6 +415,8 @@ def eigen(
     )
     if csv is not None:
         write_csv(csv, ("x", "g"), zip(r.x.tolist(), r.eigenfunction.tolist(), strict=True))
+        if csv == "-":  # stdout carries the CSV alone
+            return
     if as_json:
         print(json.dumps(r.to_dict()))
         return
