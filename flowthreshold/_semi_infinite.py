@@ -64,8 +64,8 @@ def spectral_threshold(name: str, size: float, rtol: float, spec: PencilSpec) ->
 
 
 def routes(name: str, pencil: Callable, charfun: Callable):
-    """The three routes of a semi-infinite configuration from its pencil and its
-    mpmath characteristic function: (spectral, locus_many, mp_closed)."""
+    """The routes of a semi-infinite configuration from its pencil and its mpmath
+    characteristic function: (spectral, locus_many, mp_closed, solve)."""
 
     def spectral(size: float, material, bc: str, rtol: float) -> Solve:
         return spectral_threshold(name, size, rtol, pencil(size, material, bc))
@@ -86,7 +86,23 @@ def routes(name: str, pencil: Callable, charfun: Callable):
             F = charfun(size, material, bc)
         return mp_threshold(F, start, dps)
 
-    return spectral, locus_many, mp_closed
+    def solve(size: float, material, bc: str, method: str, rtol: float, surface=None) -> Solve:
+        from .errors import InputError
+
+        if method == "eigen" or (method == "auto" and material.law == "jop"):
+            from .stability.configs import solve_configuration
+
+            return solve_configuration(name, size, material, bc, rtol)
+        if material.law != "linear":
+            raise InputError(f"method={method!r}: the {name} closed form holds for the linear law only; "
+                             "use --method eigen")
+        if method in ("auto", "spectral"):
+            return spectral(size, material, bc, rtol)
+        if method == "mpmath":
+            return mp_closed(size, material, bc)
+        raise InputError(f"method={method!r} is not available for {name}; allowed: auto, spectral, mpmath, eigen")
+
+    return spectral, locus_many, mp_closed, solve
 
 
 LOCUS_PAIR = (32, 48)

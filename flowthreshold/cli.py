@@ -130,6 +130,18 @@ def _console():
     return Console() if sys.stdout.isatty() else Console(width=160)
 
 
+def _prepare(material, mu_s, A, size_args, csv, plot):
+    """Material, size grid, and the output paths checked before any work."""
+    from .export import check_writable
+
+    mat = _material(material, mu_s, A)
+    grid = _sizes(*size_args)
+    if csv is not None:
+        check_writable(csv)
+    _check_plot(plot)
+    return mat, grid
+
+
 def _check_plot(plot: str | None) -> None:
     if plot is not None:
         from .plots import check_plot_path
@@ -278,14 +290,9 @@ def locus(
     quiet: QuietOpt = False,
 ) -> None:
     """Threshold against size (a phase-diagram boundary); table, CSV or picture."""
-    from .export import check_writable
     from .loci import locus as _locus
 
-    mat = _material(material, mu_s, A)
-    grid = _sizes(sizes, min_size, max_size, points, log)
-    if csv is not None:
-        check_writable(csv)
-    _check_plot(plot)
+    mat, grid = _prepare(material, mu_s, A, (sizes, min_size, max_size, points, log), csv, plot)
     with _Progress(f"{configuration.value} locus", quiet) as prog:
         L = _locus(configuration.value, grid, mat, _val(bc), method.value, _val(surface), rtol, progress=prog)
     _warn_locus(L.results)
@@ -318,15 +325,11 @@ def compare(
     quiet: QuietOpt = False,
 ) -> None:
     """All four loci on one size grid, default wall conditions (thesis Fig. 3.6)."""
-    from .export import check_writable, write_csv
+    from .export import write_csv
     from .loci import CSV_COLUMNS
     from .loci import compare as _compare
 
-    mat = _material(material, mu_s, A)
-    grid = _sizes(sizes, min_size, max_size, points, log)
-    if csv is not None:
-        check_writable(csv)
-    _check_plot(plot)
+    mat, grid = _prepare(material, mu_s, A, (sizes, min_size, max_size, points, log), csv, plot)
     with _Progress("compare", quiet) as prog:
         loci = _compare(grid, mat, rtol, progress=prog)
     _warn_locus([r for L in loci.values() for r in L.results])

@@ -24,9 +24,8 @@ from __future__ import annotations
 
 import math
 
-from ._base import Configuration, Solve
+from ._base import Configuration
 from ._semi_infinite import PencilSpec, routes
-from .errors import InputError
 from .materials import Material
 from .special import DECAY_EXPONENT, airy_zero, shear_cut, shear_decay
 
@@ -72,23 +71,7 @@ def charfun(size: float, material: Material, bc: str):
     return F
 
 
-spectral, locus_many, mp_closed = routes("shear-gravity", pencil, charfun)
-
-
-def solve(size: float, material: Material, bc: str, method: str, rtol: float, surface=None) -> Solve:
-    if method == "eigen" or (method == "auto" and material.law == "jop"):
-        from .stability.configs import solve_configuration
-
-        return solve_configuration("shear-gravity", size, material, bc, rtol)
-    if material.law != "linear":
-        raise InputError(
-            f"method={method!r}: the shear-gravity closed form holds for the linear law only; use --method eigen"
-        )
-    if method in ("auto", "spectral"):
-        return spectral(size, material, bc, rtol)
-    if method == "mpmath":
-        return mp_closed(size, material, bc)
-    raise InputError(f"method={method!r} is not available for shear-gravity; allowed: auto, spectral, mpmath, eigen")
+spectral, locus_many, mp_closed, solve = routes("shear-gravity", pencil, charfun)
 
 
 def asymptotic(size: float, material: Material, bc: str, surface=None) -> float:
