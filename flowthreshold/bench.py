@@ -107,6 +107,13 @@ def _time(fn: Callable[[], float], timeout: float, budget: float = 0.3, max_repe
     return value, statistics.median(times), len(times)
 
 
+def _module(configuration: str):
+    """The configuration's module (for its mpmath routes)."""
+    import importlib
+
+    return importlib.import_module(f".{configuration.replace('-', '_')}", __package__)
+
+
 def baseline(configuration: str, size: float, material=DISKS, bc: str = "neumann") -> float:
     """What a researcher writes: mpmath ``findroot`` (secant, default settings and
     working precision) on the thesis' characteristic function, started at the
@@ -120,25 +127,19 @@ def baseline(configuration: str, size: float, material=DISKS, bc: str = "neumann
     if configuration == "incline":
         k, A = mp.pi / 2, material.A
         return float(mp.findroot(lambda e: size - k * A / mp.sqrt(e), guess))
-    mod = {"shear-gravity": "shear_gravity"}.get(configuration, configuration)
-    import importlib
-
-    F = importlib.import_module(f".{mod}", __package__).charfun(size, material, bc)
+    F = _module(configuration).charfun(size, material, bc)
     return float(mp.findroot(F, mp.mpf(guess)))
 
 
 def _methods(name: str, size: float, bc: str):
-    from .api import get_configuration, solve
+    from .api import default_rtol, get_configuration, solve
     from .stability.configs import eigen_at
 
     cfg = get_configuration(name)
     m = DISKS
-    out = [("auto", lambda: solve(cfg, size, m, bc, "auto", 1e-12 if 1 <= size / m.A <= 1e5 else 1e-10).excess)]
+    out = [("auto", lambda: solve(cfg, size, m, bc, "auto", default_rtol(size, m, "auto", cfg)).excess)]
     if "mpmath" in cfg.methods:
-        mod = cfg.solve.__module__
-        import importlib
-
-        mp_closed = importlib.import_module(mod).mp_closed
+        mp_closed = _module(name).mp_closed
         out += [(f"mpmath {d} digits", lambda d=d: mp_closed(size, m, bc, dps=d).excess) for d in (15, 30)]
     out += [(f"eigen n={n}", lambda n=n: eigen_at(name, size, m, bc, n)) for n in EIGEN_NS]
     out.append(("eigen adaptive", lambda: solve(cfg, size, m, bc, "eigen", 1e-10).excess))

@@ -132,17 +132,18 @@ def _console():
 
 def _prepare(material, mu_s, A, size_args, csv, plot):
     """Material, size grid, and the output paths checked before any work."""
-    from .export import check_writable
-
     mat = _material(material, mu_s, A)
     grid = _sizes(*size_args)
-    if csv is not None:
-        check_writable(csv)
-    _check_plot(plot)
+    _check_outputs(csv, plot)
     return mat, grid
 
 
-def _check_plot(plot: str | None) -> None:
+def _check_outputs(csv: str | None, plot: str | None = None) -> None:
+    """Fail on an unwritable CSV or picture path before any work."""
+    if csv is not None:
+        from .export import check_writable
+
+        check_writable(csv)
     if plot is not None:
         from .plots import check_plot_path
 
@@ -471,14 +472,11 @@ def phase(
     quiet: QuietOpt = False,
 ) -> None:
     """Phase diagram as a growth-rate grid: flow / no flow at each (size, mu_wall)."""
-    from .export import check_writable
     from .loci import phase as _phase
 
     mat = _material(material, mu_s, A)
     mws, sizes = _grid(mu_wall, "--mu-wall"), _grid(size, "--size")
-    if csv is not None:
-        check_writable(csv)
-    _check_plot(plot)
+    _check_outputs(csv, plot)
     with _Progress(f"{configuration.value} phase grid", quiet) as prog:
         P = _phase(configuration.value, mws, sizes, mat, _val(bc), _val(surface), rtol, progress=prog)
     if plot is not None:
@@ -516,11 +514,8 @@ def bench(
 ) -> None:
     """Work-precision report: relative error against wall time per threshold, every method."""
     from .bench import run_bench
-    from .export import check_writable
 
-    if csv is not None:
-        check_writable(csv)
-    _check_plot(plot)
+    _check_outputs(csv, plot)
     names = [c.value for c in configuration] if configuration else None
     with _Progress("bench", quiet) as prog:
         prog.min_total = 1

@@ -52,6 +52,13 @@ def test_bench_rows_and_accuracy(tmp_path):
     assert len(rows) == len(B.rows) and rows[0]["configuration"] == "chute"
 
 
+def test_bench_runs_the_mpmath_routes_of_the_semi_infinite_configurations():
+    B = run_bench(["annular"], sizes=[20.0], timeout=20.0, loci=False)
+    rows = {r.method: r for r in B.rows}
+    assert rows["mpmath 30 digits"].status == "ok" and rows["mpmath 30 digits"].relative_error <= 1e-15
+    assert rows["auto"].relative_error <= 1e-12
+
+
 def test_bench_command_with_plot(capsys, tmp_path):
     png = tmp_path / "wp.png"
     rc = main(["bench", "incline", "--sizes", "20", "--no-loci", "--plot", str(png), "-q"])

@@ -135,6 +135,13 @@ def solve(
     return Discrete(u=u, values=vals, vectors=full)
 
 
+def nearly_real(values: np.ndarray, imag_tol: float = 1e-8) -> np.ndarray:
+    """Finite eigenvalues with |Im| <= imag_tol * max(1, |Re|) (QZ may return
+    infinite ones for a singular weight)."""
+    with np.errstate(invalid="ignore"):
+        return np.isfinite(values) & (np.abs(values.imag) <= imag_tol * np.maximum(1.0, np.abs(values.real)))
+
+
 def pick(values: np.ndarray, rule: str, imag_tol: float = 1e-8) -> int:
     """Index of the physical ground-state eigenvalue.
 
@@ -143,10 +150,8 @@ def pick(values: np.ndarray, rule: str, imag_tol: float = 1e-8) -> int:
     pencils, whose exact spectrum is real and positive).
     Nearly-real means |Im| <= imag_tol * max(1, |Re|).
     """
-    finite = np.isfinite(values)  # QZ: infinite eigenvalues of a singular weight
-    re = np.where(finite, values.real, 0.0)
-    im = np.where(finite, values.imag, np.inf)
-    real = finite & (np.abs(im) <= imag_tol * np.maximum(1.0, np.abs(re)))
+    real = nearly_real(values, imag_tol)
+    re = np.where(real, values.real, 0.0)
     if rule == "largest":
         cand = np.where(real)[0]
         if cand.size == 0:

@@ -5,13 +5,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..errors import ConvergenceError, InputError
 from ..special import DECAY_EXPONENT as GAMMA
-from .collocation import EPS, SCHEDULE
+from .collocation import EPS, SCHEDULE, nearly_real
 from .collocation import solve as csolve
 from .problem import StabilityProblem
 
@@ -57,7 +57,7 @@ class _Disc:
         a = p.domain[0]
         self.cut_left = lo is not None and lo > a  # a Dirichlet cut replaces the left end
         self.cut_right = X < p.domain[1]
-        start = lo if self.cut_left else a
+        self.start = start = lo if self.cut_left else a
         x0 = p.singular_point
         if x0 is None and p.m and a > 0:
             x0 = 0.0
@@ -202,7 +202,7 @@ def growth_rate(p: StabilityProblem, rtol: float = 1e-10, n_eigs: int = 1, atol:
             # S >= level: window again around S >= 0.9 lambda, lambda from the
             # finest solve tried (the cut is checked below as always)
             d = _Disc(p, X, lo=lo).solve(SCHEDULE[-1])
-            top = d.values[_real(d.values)].real
+            top = d.values[nearly_real(d.values)].real
             if attempt == 4 or top.size == 0 or not np.max(top) > level:
                 raise
             level = 0.9 * float(np.max(top))
@@ -211,12 +211,11 @@ def growth_rate(p: StabilityProblem, rtol: float = 1e-10, n_eigs: int = 1, atol:
         lo2, X2 = window(p, 1.5 * GAMMA, level)
         res2 = _reference_solve(lambda t, a_: _adaptive_growth(p, X2, t, n_eigs, a_, lo2), rtol, atol)
         shift = abs(res2.growth_rate - res.growth_rate)
-        how = "moved out to decay exp(-33)"
         # the solve with the farther cut is the reference (its own cut error is
         # ~exp(-66)): |lambda - truth| <= shift + its error, and >= our own estimate
-        res = EigenResult(res.growth_rate, max(res.error_estimate, shift + res2.error_estimate), res.eigenvalues, res.x,
-                          res.eigenfunction, res.resolution, res.domain_used, res.converged,
-                          res.message + f"; truncation to {lo:.6g}:{X:.6g} changed lambda by {shift:.1e} when {how}")
+        res = replace(res, error_estimate=max(res.error_estimate, shift + res2.error_estimate),
+                      message=res.message + f"; truncation to {lo:.6g}:{X:.6g} changed lambda by {shift:.1e} "
+                      "when moved out to decay exp(-33)")
     if math.isinf(b):
         edge = s_infinity(p)
         if res.growth_rate <= edge:  # no bound state above the continuous spectrum (-inf, S(inf)]
@@ -241,7 +240,7 @@ def _adaptive_growth(p: StabilityProblem, X: float, rtol: float, n_eigs: int, at
     disc = _Disc(p, X, lo=lo)
     probe = p.source(disc.x(np.linspace(disc.u0, disc.u1, 65)))
     # size of the operator's terms: the source and the diffusion over the domain
-    span = (X - disc.x(np.array([disc.u0]))[0]) if disc.x0 is None else (X - disc.x0)
+    span = X - (disc.start if disc.x0 is None else disc.x0)
     scale = max(float(np.max(np.abs(probe))), p.material.A ** 2 / span**2, 1e-300)
     prev = None
     for n in disc.schedule():
@@ -256,8 +255,7 @@ def _adaptive_growth(p: StabilityProblem, X: float, rtol: float, n_eigs: int, at
                 # converged: within tolerance, or down to the round-off floor (the
                 # error estimate then says what was attained)
                 if err <= (atol if atol is not None else rtol * max(abs(plam), scale)) or err == floor:
-                    return _result(pd, i, plam, err, pn, disc, (float(disc.x(np.array([disc.u0]))[0]), X), n_eigs,
-                                   d.values, scale)
+                    return _result(pd, i, plam, err, pn, disc, (disc.start, X), n_eigs, d.values, scale)
         prev = (n, d)
     tol = f"atol={atol:.1e}" if atol is not None else f"rtol={rtol:.1e}"
     raise ConvergenceError(f"growth rate did not converge to {tol} by n={disc.schedule()[-1]} per element")
@@ -266,16 +264,12 @@ def _adaptive_growth(p: StabilityProblem, X: float, rtol: float, n_eigs: int, at
 DRIFT = 1e-4  # relative (to the operator scale) change beyond which a mode counts as spurious
 
 
-def _real(values: np.ndarray) -> np.ndarray:
-    return np.isfinite(values) & (np.abs(values.imag) <= 1e-8 * np.maximum(1.0, np.abs(values.real)))
-
-
 def _persistent_top(coarse: np.ndarray, fine: np.ndarray, scale: float) -> tuple[int, int]:
     """Largest real eigenvalue of the coarse solve that the fine solve repeats
     to within DRIFT * scale (eigentools' two-resolution test; a mode of the
     discretisation, not of the operator, moves between resolutions), and the
     index of its partner in the fine solve; (-1, -1) if none."""
-    rc, rf = _real(coarse), _real(fine)
+    rc, rf = nearly_real(coarse), nearly_real(fine)
     if not rf.any():
         return -1, -1
     fv = fine.real.copy()
@@ -289,16 +283,21 @@ def _persistent_top(coarse: np.ndarray, fine: np.ndarray, scale: float) -> tuple
     return -1, -1
 
 
-def _result(d, i, lam, err, n, disc, dom, n_eigs, fine, scale) -> EigenResult:
+def mode(disc: _Disc, d, i: int) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvector ``i`` of the solve ``d`` on its x grid, max |g| = 1 (read-only arrays)."""
     g = d.vectors[:, i].real
-    k = np.argmax(np.abs(g))
-    g = g / g[k]
-    v = d.values
-    fv = fine.real[_real(fine)]
-    vals = np.sort([x.real for x in v[_real(v)]
-                    if x.real <= lam and np.min(np.abs(fv - x.real)) <= DRIFT * scale])[::-1]
+    g = g / g[np.argmax(np.abs(g))]
     x = disc.x(d.u)
     for arr in (x, g):
         arr.setflags(write=False)
+    return x, g
+
+
+def _result(d, i, lam, err, n, disc, dom, n_eigs, fine, scale) -> EigenResult:
+    x, g = mode(disc, d, i)
+    v = d.values
+    fv = fine.real[nearly_real(fine)]
+    vals = np.sort([x.real for x in v[nearly_real(v)]
+                    if x.real <= lam and np.min(np.abs(fv - x.real)) <= DRIFT * scale])[::-1]
     return EigenResult(lam, err, tuple(float(v) for v in vals[:n_eigs]), x, g, n, dom, True,
                        f"converged at n={n}")

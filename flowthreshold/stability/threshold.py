@@ -22,7 +22,7 @@ from ..errors import ConvergenceError, InputError, NoThresholdError
 from ..special import DECAY_EXPONENT as GAMMA
 from .collocation import EPS, adaptive, pick
 from .problem import StabilityProblem
-from .solver import EigenResult, _Disc, _reference_solve, growth_rate, window
+from .solver import EigenResult, _Disc, _reference_solve, growth_rate, mode, window
 
 
 @dataclass(frozen=True)
@@ -110,18 +110,16 @@ def affine_threshold(
         shift = abs(v2 - value)
         err = max(err, shift + e2)  # the farther cut is the reference (its cut error ~exp(-66))
         msg += f"; truncation to {lo:.6g}:{X:.6g} changed {name} by {shift:.1e} when moved out"
-    xs, gs = _mode(disc, d, i)
+    xs, gs = mode(disc, d, i)
     return ParameterThreshold(name, value, err, "generalized eigenproblem", n, xs, gs,
                               (lo, X), err <= max(rtol * abs(value), 64 * EPS * abs(value)), msg)
 
 
 def _pencil(base, direction, lo, X, rtol, name):
     disc = _Disc(base, X, weight=direction, lo=lo)
-    d0 = {}
 
     def build(n):
-        d0[n] = disc.solve(n, vectors=True)
-        return d0[n]
+        return disc.solve(n, vectors=True)
 
     # round-off floor: eps n^2 times the larger of the eigenvalue and the diffusion
     # scale A^2/span^2 (M is near-singular when diffusion dominates, e.g. a narrow
@@ -142,15 +140,6 @@ def affine_threshold_at(base: StabilityProblem, direction: Callable, n: int, gue
     if i < 0:
         raise ConvergenceError(f"no positive threshold eigenvalue at n={n}")
     return float(d.values[i].real)
-
-
-def _mode(disc, d, i):
-    g = d.vectors[:, i].real
-    g = g / g[np.argmax(np.abs(g))]
-    x = disc.x(d.u)
-    for arr in (x, g):
-        arr.setflags(write=False)
-    return x, g
 
 
 def threshold_in(
