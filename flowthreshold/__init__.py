@@ -2,44 +2,61 @@
 granular fluidity (NGF) model.
 
 >>> import flowthreshold as ft
->>> r = ft.threshold("chute", size=20)
+>>> r = ft.threshold("chute", 20)
 >>> round(r.threshold, 10)
 0.3788922448
 
-The public names are loaded lazily, so ``import flowthreshold`` is cheap.
+The public names load lazily, so ``import flowthreshold`` is cheap.
 """
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
+from importlib import import_module
+from typing import TYPE_CHECKING, Any
+
+__version__ = "0.2.0"
 
 _EXPORTS = {
-    "threshold": "api", "critical_size": "api", "CONFIGURATIONS": "api", "get_configuration": "api",
-    "locus": "loci", "compare": "loci", "size_grid": "loci", "Locus": "loci", "phase": "loci", "PhaseGrid": "loci",
-    "StabilityProblem": "stability", "BC": "stability", "growth_rate": "stability", "EigenResult": "stability",
-    "parameter_threshold": "stability", "affine_threshold": "stability", "threshold_in": "stability",
-    "ParameterThreshold": "stability", "eigen_study": "stability", "parse_expression": "stability",
-    "read_profile": "stability",
-    "Material": "materials", "DISKS": "materials", "GLASS_BEADS": "materials", "MATERIALS": "materials",
-    "get_material": "materials",
-    "ThresholdResult": "results", "CriticalSizeResult": "results",
+    # thresholds of the configurations
+    "threshold": "thresholds", "critical_size": "thresholds", "locus": "loci", "compare": "loci", "phase": "loci",
+    "configurations": None, "Configuration": "configurations.base", "Walls": "configurations.base",
+    # any mu-field
+    "StabilityProblem": "stability.problem", "BC": "stability.problem", "growth_rate": "stability.solver",
+    "Family": "stability.threshold", "parameter_threshold": "stability.threshold",
+    # materials
+    "Material": "materials", "LinearLaw": "materials", "JopLaw": "materials", "DISKS": "materials",
+    "GLASS_BEADS": "materials", "get_material": "materials",
+    # results
+    "ThresholdResult": "results", "CriticalSizeResult": "results", "Locus": "results", "PhaseGrid": "results",
+    "EigenResult": "stability.solver", "ParameterThreshold": "stability.threshold",
+    # errors
     "FlowThresholdError": "errors", "InputError": "errors", "ConvergenceError": "errors",
     "NoThresholdError": "errors",
 }
 
 __all__ = sorted(_EXPORTS)
 
+if TYPE_CHECKING:  # for type checkers and IDEs; at run time the names load on first use
+    from . import configurations
+    from .configurations.base import Configuration, Walls
+    from .errors import ConvergenceError, FlowThresholdError, InputError, NoThresholdError
+    from .loci import compare, locus, phase
+    from .materials import DISKS, GLASS_BEADS, JopLaw, LinearLaw, Material, get_material
+    from .results import CriticalSizeResult, Locus, PhaseGrid, ThresholdResult
+    from .stability.problem import BC, StabilityProblem
+    from .stability.solver import EigenResult, growth_rate
+    from .stability.threshold import Family, ParameterThreshold, parameter_threshold
+    from .thresholds import critical_size, threshold
 
-def __getattr__(name: str):
-    mod = _EXPORTS.get(name)
-    if mod is None:
+
+def __getattr__(name: str) -> Any:
+    if name not in _EXPORTS:
         raise AttributeError(f"module 'flowthreshold' has no attribute {name!r}")
-    import importlib
-
-    value = getattr(importlib.import_module(f".{mod}", __name__), name)
+    mod = _EXPORTS[name]
+    value = import_module(f".{name}", __name__) if mod is None else getattr(import_module(f".{mod}", __name__), name)
     globals()[name] = value
     return value
 
 
-def __dir__():
+def __dir__() -> list[str]:
     return __all__

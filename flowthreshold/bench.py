@@ -1,11 +1,17 @@
-"""Work-precision benchmark: relative error against wall time per threshold, for
-every route the tool has and for a plain mpmath baseline, plus the 200-point
-locus timings.  No terminal code here (the CLI prints and plots)."""
+"""Work-precision benchmark: relative error against wall time per threshold,
+for every route of each configuration and for what a researcher would write
+by hand (competitors), plus whole-locus timings.  No terminal code here.
+
+Timing: one warm-up call (imports, caches), then repeats until 0.3 s are spent
+(at most 25), the median reported.  A call is bounded by ``timeout`` seconds
+(SIGALRM, so main thread only).
+"""
 
 from __future__ import annotations
 
 import csv
 import math
+import platform
 import signal
 import statistics
 import time
@@ -13,14 +19,17 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import resources
 
-from .materials import DISKS
+import numpy as np
+
+from . import configurations
+from .configurations.chute import Chute
+from .errors import InputError
+from .materials import DISKS, Material
 
 BENCH_SIZES = (1.0, 20.0, 200.0, 2000.0, 1e5)
-BENCH_CASES = {"incline": "dirichlet", "shear-gravity": "neumann", "annular": "neumann", "chute": "neumann"}
-EIGEN_NS = (12, 16, 24, 32, 48)
-LOCUS_SIZES = (5.0, 500.0, 200)  # geomspace(5, 500, 200)
-
-COLUMNS = ("configuration", "bc", "size", "method", "relative_error", "seconds", "repeats", "status")
+LOCUS_GRID = (5.0, 500.0, 200)
+BUDGET = 0.3
+MAX_REPEATS = 25
 
 
 @dataclass(frozen=True)
@@ -29,25 +38,20 @@ class BenchRow:
     bc: str
     size: float
     method: str
-    relative_error: float | None  # None when the method failed or timed out
-    seconds: float | None  # median wall time of one threshold (warm)
+    relative_error: float | None  # None: failed or timed out
+    seconds: float | None  # median warm wall time of one threshold
     repeats: int
-    status: str  # "ok", "timeout", or the error's first line
-
-    def row(self) -> list:
-        return [self.configuration, self.bc, self.size, self.method, self.relative_error, self.seconds, self.repeats,
-                self.status]
+    status: str  # "ok", "timeout > ...", or the error's first line
 
 
 @dataclass(frozen=True)
 class LocusTiming:
     configuration: str
     points: int
-    seconds: float  # median of warm repeats, whole locus
-    worst_relative_error: float  # largest error estimate / excess along the locus
-    methods: str  # routes auto used
-    baseline_seconds: float | None  # baseline per threshold (median over the bench sizes in the locus range
-    # where it was right to 1e-10) x points; None if it was right at none of them
+    seconds: float
+    worst_relative_error: float
+    route: str
+    competitor_seconds: float | None  # the per-point competitor x points
     speedup: float | None
 
 
@@ -57,21 +61,32 @@ class Bench:
     loci: tuple[LocusTiming, ...]
     machine: str
 
-    def to_csv(self, path) -> None:
-        from .export import write_csv
+    COLUMNS = ("configuration", "bc", "size", "method", "relative_error", "seconds", "repeats", "status")
 
-        write_csv(path, COLUMNS, [r.row() for r in self.rows])
+    def rows_csv(self) -> list[list]:
+        return [[r.configuration, r.bc, r.size, r.method, r.relative_error, r.seconds, r.repeats, r.status]
+                for r in self.rows]
+
+    def summary(self) -> dict[tuple[str, str], dict]:
+        """Worst error, median time and failures per (configuration, method)."""
+        out: dict[tuple[str, str], dict] = {}
+        for r in self.rows:
+            cur = out.setdefault((r.configuration, r.method), {"max_error": 0.0, "times": [], "failures": 0})
+            if r.relative_error is None:
+                cur["failures"] += 1
+            else:
+                cur["max_error"] = max(cur["max_error"], r.relative_error)
+                cur["times"].append(r.seconds)
+        for v in out.values():
+            v["median_seconds"] = statistics.median(v.pop("times")) if v.get("times") else math.nan
+        return out
 
 
 def references() -> dict[tuple[str, float], float]:
-    """The shipped high-precision excesses (disks, default walls), made by
-    tests/data/make_extreme_references.py --bench (Taylor shooting / closed forms
-    in mpmath at 50 digits)."""
+    """The shipped 32-digit excesses (disks, default walls), made by
+    tests/data/make_extreme_references.py --bench."""
     text = resources.files("flowthreshold").joinpath("data/bench_references.csv").read_text()
-    out = {}
-    for r in csv.DictReader(text.splitlines()):
-        out[(r["configuration"], float(r["size"]))] = float(r["excess"])
-    return out
+    return {(r["configuration"], float(r["size"])): float(r["excess"]) for r in csv.DictReader(text.splitlines())}
 
 
 class _Timeout(Exception):
@@ -91,149 +106,199 @@ def _with_timeout(fn: Callable[[], float], seconds: float) -> float:
         signal.signal(signal.SIGALRM, old)
 
 
-def _time(fn: Callable[[], float], timeout: float, budget: float = 0.3, max_repeats: int = 7):
-    """(value, median seconds, repeats): one warm-up call, then repeats until
-    ``budget`` seconds are spent (a single call when the warm-up was slow)."""
-    t0 = time.perf_counter()
-    value = _with_timeout(fn, timeout)
-    first = time.perf_counter() - t0
-    if first > budget:
-        return value, first, 1
-    times = []
-    while len(times) < max_repeats and sum(times) < budget:
+def timed(fn: Callable[[], float], timeout: float = 30.0) -> tuple[float, float, int]:
+    """(value, median warm seconds, repeats): a warm-up call first, always."""
+    value = _with_timeout(fn, timeout)  # warm-up: imports, caches
+    times: list[float] = []
+    while len(times) < MAX_REPEATS and sum(times) < BUDGET:
         t0 = time.perf_counter()
-        value = fn()
+        value = _with_timeout(fn, timeout)
         times.append(time.perf_counter() - t0)
     return value, statistics.median(times), len(times)
 
 
-def _module(configuration: str):
-    """The configuration's module (for its mpmath routes)."""
-    import importlib
+def cheb_competitor(name: str, size: float, material: Material = DISKS, n: int = 40) -> float:
+    """What a researcher writes: Chebyshev collocation (Trefethen's cheb) of
+    A^2 lap g + (mu_w f(x) - mu_s) g = 0 with n points on the configuration's
+    domain (an infinite end cut at 15 Airy lengths of the wall layer), the
+    pencil in mu_w solved by scipy.linalg.eig, the smallest real eigenvalue above
+    mu_s taken.  Returns the excess.  Not used by the tool."""
+    import scipy.linalg as sla
 
-    return importlib.import_module(f".{configuration.replace('-', '_')}", __package__)
+    cfg = configurations.get(name)
+    walls = cfg.walls()
+    prob = cfg.problem(1.0, size, material, walls)  # mu = mu_w f(x): its field at mu_w = 1 is f
+    a, b = prob.domain
+    if math.isinf(b):  # 15 Airy lengths of the wall layer, and at least 10 A
+        b = a + max(15.0 * (material.A**2 * size / material.mu_s) ** (1.0 / 3.0), 10.0 * material.A)
+    j = np.arange(n + 1)
+    t = np.cos(np.pi * j / n)
+    c = np.ones(n + 1)
+    c[0] = c[-1] = 2.0
+    c *= (-1.0) ** j
+    D = np.outer(c, 1.0 / c) / (t[:, None] - t[None, :] + np.eye(n + 1))
+    D -= np.diag(D.sum(axis=1))
+    x = a + (b - a) * (1 - t) / 2
+    Dx = -2.0 / (b - a) * D
+    L = material.A**2 * (Dx @ Dx + (np.diag(prob.m / (prob.origin + x)) @ Dx if prob.m else 0))
+    L = L - material.mu_s * np.eye(n + 1)
+    F = np.diag(np.asarray(prob.field(x), float))
+    for row, bc in ((0, prob.bc_left), (n, prob.bc_right)):  # x[0] = a, x[n] = b
+        L[row] = Dx[row] if bc.kind == "neumann" else np.eye(n + 1)[row]
+        F[row] = 0.0
+    vals = sla.eig(L, -F, right=False)
+    ok = np.isfinite(vals) & (np.abs(vals.imag) < 1e-8 * np.abs(vals.real)) & (vals.real > material.mu_s)
+    return float(np.min(vals.real[ok])) - material.mu_s
 
 
-def baseline(configuration: str, size: float, material=DISKS, bc: str = "neumann") -> float:
-    """What a researcher writes: mpmath ``findroot`` (secant, default settings and
-    working precision) on the thesis' characteristic function, started at the
-    large-size law.  Not used by the tool; the bench's yardstick."""
-    import mpmath as mp
+def airy_competitor(size: float, material: Material = DISKS) -> float:
+    """The chute by hand: eq. 3.19 with scipy's (unscaled) Airy functions and
+    scipy.optimize.brentq on the first sign change of a scan of mu_w.  Returns
+    the excess.  Not used by the tool."""
+    from scipy.optimize import brentq
+    from scipy.special import airy
 
-    from .api import get_configuration
+    mu_s, s = material.mu_s, size / material.A
 
-    cfg = get_configuration(configuration)
-    guess = cfg.asymptotic(size, material, bc, None)
-    if configuration == "incline":
-        k, A = mp.pi / 2, material.A
-        return float(mp.findroot(lambda e: size - k * A / mp.sqrt(e), guess))
-    F = _module(configuration).charfun(size, material, bc)
-    return float(mp.findroot(F, mp.mpf(guess)))
+    def F(mw):
+        cc = (2 * mw / s) ** (2 / 3)
+        _, a0, _, b0 = airy(mu_s / cc)
+        _, a1, _, b1 = airy((mu_s - mw) / cc)
+        return a0 * b1 - b0 * a1
+
+    grid = mu_s * (1 + np.geomspace(1e-9, 10.0, 400))
+    vals = np.array([F(g) for g in grid])
+    k = np.nonzero(np.sign(vals[:-1]) != np.sign(vals[1:]))[0]
+    if k.size == 0 or not np.all(np.isfinite(vals[: k[0] + 2])):
+        raise ValueError("no sign change (the unscaled Airy functions overflow)")
+    return brentq(F, grid[k[0]], grid[k[0] + 1], xtol=1e-16, rtol=8.9e-16) - mu_s
 
 
-def _methods(name: str, size: float, bc: str):
-    from .api import default_rtol, get_configuration, solve
-    from .stability.configs import eigen_at
+def _methods(name: str, size: float) -> list[tuple[str, Callable[[], float]]]:
+    from .thresholds import threshold
 
-    cfg = get_configuration(name)
-    m = DISKS
-    out = [("auto", lambda: solve(cfg, size, m, bc, "auto", default_rtol(size, m, "auto", cfg)).excess)]
-    if "mpmath" in cfg.methods:
-        mp_closed = _module(name).mp_closed
-        out += [(f"mpmath {d} digits", lambda d=d: mp_closed(size, m, bc, dps=d).excess) for d in (15, 30)]
-    out += [(f"eigen n={n}", lambda n=n: eigen_at(name, size, m, bc, n)) for n in EIGEN_NS]
-    out.append(("eigen adaptive", lambda: solve(cfg, size, m, bc, "eigen", 1e-10).excess))
-    out.append(("baseline mpmath findroot", lambda: baseline(name, size, m, bc)))
+    cfg = configurations.get(name)
+    walls = cfg.walls()
+    out: list[tuple[str, Callable[[], float]]] = [("auto", lambda: threshold(cfg, size).excess)]
+    for route in cfg.routes(DISKS, walls):
+        if route.method == "mpmath":
+            for dps in (15, 30):
+                out.append((f"mpmath {dps} digits",
+                            lambda dps=dps: cfg.mpmath(size, DISKS, walls, 1e-12, dps=dps).excess))  # type: ignore[attr-defined]
+        else:
+            rt = 1e-10 if route.method == "eigen" else 1e-12
+            out.append((route.method, lambda route=route, rt=rt: route.solve(size, DISKS, walls, rt).excess))
+    out.append(("competitor: Chebyshev N=40 + eig", lambda: cheb_competitor(name, size)))
+    if isinstance(cfg, Chute):  # the chute's closed form by hand
+        out.append(("competitor: airye + brentq", lambda: airy_competitor(size)))
     return out
 
 
-def run_bench(configurations=None, sizes=BENCH_SIZES, timeout: float = 30.0, loci: bool = True,
+def run_bench(names=None, sizes=BENCH_SIZES, timeout: float = 30.0, loci: bool = True,
               progress: Callable[[int, int], None] | None = None) -> Bench:
-    """Time every method at every size against the shipped references.
-
-    ``timeout`` bounds one call (seconds; a SIGALRM, so main thread only)."""
-    import platform
-
-    import numpy as np
-
-    from .errors import InputError
+    """Time every route at every size against the shipped references."""
+    from .checks import in_range
     from .loci import locus
 
+    timeout = in_range("timeout", timeout, 0.1, 3600.0)
     refs = references()
-    names = list(configurations or BENCH_CASES)
+    shipped = list(dict.fromkeys(name for name, _ in refs))  # the configurations with shipped references
+    names = list(names or shipped)
     for n in names:
-        if n not in BENCH_CASES:
-            raise InputError(f"configuration={n!r} is not known; allowed: {', '.join(BENCH_CASES)}")
+        if n not in shipped:
+            raise InputError(f"configuration={n!r} has no shipped bench references; allowed: {', '.join(shipped)}")
     for s in sizes:
-        if not any((n, float(s)) in refs for n in names):
+        if not all((n, float(s)) in refs for n in names):
             raise InputError(f"size={s:g} has no shipped reference; allowed: {', '.join(f'{v:g}' for v in BENCH_SIZES)}")
-    jobs = [(n, float(s), label, fn) for n in names for s in sizes for label, fn in _methods(n, float(s), BENCH_CASES[n])]
+    jobs = [(n, float(s), label, fn) for n in names for s in sizes for label, fn in _methods(n, float(s))]
     total = len(jobs) + (len(names) if loci else 0)
     rows = []
     for k, (name, size, label, fn) in enumerate(jobs):
+        bc = configurations.get(name).walls().bc
         ref = refs[(name, size)]
         try:
-            value, sec, rep = _time(fn, timeout)
-            err = abs(value - ref) / ref
-            rows.append(BenchRow(name, BENCH_CASES[name], size, label, err, sec, rep, "ok"))
+            value, sec, rep = timed(fn, timeout)
+            rows.append(BenchRow(name, bc, size, label, abs(value - ref) / ref, sec, rep, "ok"))
         except _Timeout:
-            rows.append(BenchRow(name, BENCH_CASES[name], size, label, None, None, 0, f"timeout > {timeout:g} s"))
+            rows.append(BenchRow(name, bc, size, label, None, None, 0, f"timeout > {timeout:g} s"))
         except Exception as e:  # noqa: BLE001 - a failing method is a result of the benchmark
             msg = (str(e).splitlines() or [type(e).__name__])[0][:80]
-            rows.append(BenchRow(name, BENCH_CASES[name], size, label, None, None, 0, f"{type(e).__name__}: {msg}"))
+            rows.append(BenchRow(name, bc, size, label, None, None, 0, f"{type(e).__name__}: {msg}"))
         if progress:
             progress(k + 1, total)
     timings = []
     if loci:
-        grid = np.geomspace(*LOCUS_SIZES)
+        grid = np.geomspace(*LOCUS_GRID)
         for j, name in enumerate(names):
-            locus(name, grid)  # warm
-            times = []
-            for _ in range(3):
-                t0 = time.perf_counter()
-                L = locus(name, grid)
-                times.append(time.perf_counter() - t0)
-            worst = float(np.max(L.error_estimates / L.excess))
-            methods = ", ".join(sorted({r.method for r in L.results}))
-            # the baseline's time where it got the right answer (equal accuracy: <= 1e-10)
-            base = [r.seconds for r in rows if r.configuration == name and r.method.startswith("baseline")
-                    and r.relative_error is not None and r.relative_error <= 1e-10
-                    and LOCUS_SIZES[0] <= r.size <= LOCUS_SIZES[1]]
-            bsec = statistics.median(base) * grid.size if base else None
-            sec = statistics.median(times)
-            timings.append(LocusTiming(name, grid.size, sec, worst, methods, bsec, bsec / sec if bsec else None))
+            value, sec, _ = timed(lambda name=name: locus(name, grid), timeout * 10)
+            L = locus(name, grid)
+            worst = float(np.nanmax(np.where(L.excess > 0, L.error_estimates / L.excess, 0.0)))
+            comp = [r.seconds for r in rows if r.configuration == name and r.method.startswith("competitor: Cheb")
+                    and r.seconds is not None and LOCUS_GRID[0] <= r.size <= LOCUS_GRID[1]]
+            csec = statistics.median(comp) * grid.size if comp else None
+            timings.append(LocusTiming(name, grid.size, sec, worst, L.route, csec, csec / sec if csec else None))
             if progress:
                 progress(len(jobs) + j + 1, total)
-    machine = f"{platform.processor() or platform.machine()}, {_cpus()} cores, Python {platform.python_version()}, " \
-              f"numpy {np.__version__}, {_versions()}"
-    return Bench(tuple(rows), tuple(timings), machine)
+    return Bench(tuple(rows), tuple(timings), machine())
 
 
-def _cpus() -> int:
+def machine() -> str:
     import os
 
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-
-
-def _versions() -> str:
     import mpmath
     import scipy
 
-    return f"scipy {scipy.__version__}, mpmath {mpmath.__version__}"
+    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return (f"{platform.machine()}, {cpus} cores, Python {platform.python_version()}, numpy {np.__version__}, "
+            f"scipy {scipy.__version__}, mpmath {mpmath.__version__}")
 
 
-def plot(bench: Bench, path: str) -> None:
-    """Error against time, log-log, one marker per method, one panel per
-    configuration (matplotlib, the ``plot`` extra)."""
-    from .plots import require_matplotlib
+def _ms(sec: float) -> str:
+    return f"{sec * 1e3:.3g} ms" if sec >= 1e-3 else f"{sec * 1e6:.3g} us"
 
-    plt = require_matplotlib()
+
+def tables(bench: Bench) -> list:
+    """The report's rich tables: every row, the summary per method, the loci."""
+    from rich.table import Table
+
+    t = Table(title="error against run time (relative error of mu_wall - mu_s; median warm time per threshold)")
+    for col in ("configuration", "size", "method", "rel. error", "time", "status"):
+        t.add_column(col, justify="right" if col in ("size", "rel. error", "time") else "left", no_wrap=True)
+    for r in bench.rows:
+        t.add_row(r.configuration, f"{r.size:g}", r.method, "" if r.relative_error is None else f"{r.relative_error:.1e}",
+                  "" if r.seconds is None else _ms(r.seconds), r.status)
+    s = Table(title="summary per method over the sizes (worst relative error, median time, failures)")
+    for col in ("configuration", "method", "worst error", "median time", "failed"):
+        s.add_column(col, no_wrap=True)
+    for (name, m), v in bench.summary().items():
+        s.add_row(name, m, f"{v['max_error']:.1e}", "" if math.isnan(v["median_seconds"]) else _ms(v["median_seconds"]),
+                  str(v["failures"]) if v["failures"] else "")
+    out = [t, s]
+    if bench.loci:
+        lt = Table(title=f"{LOCUS_GRID[2]}-point locus, sizes geomspace({LOCUS_GRID[0]:g}, {LOCUS_GRID[1]:g}), auto "
+                         "(warm, in-process)")
+        for col in ("configuration", "locus time", "per point", "worst est. rel. error", "route",
+                    "competitor x points", "speed-up"):
+            lt.add_column(col, no_wrap=True)
+        for L in bench.loci:
+            lt.add_row(L.configuration, _ms(L.seconds), _ms(L.seconds / L.points), f"{L.worst_relative_error:.1e}",
+                       L.route, "" if L.competitor_seconds is None else _ms(L.competitor_seconds),
+                       "" if L.speedup is None else f"{L.speedup:,.0f}x")
+        out.append(lt)
+    return out
+
+
+def plot(bench: Bench, path: str, out=None) -> None:
+    """Error against time, log-log, one marker per method, one panel per configuration."""
+    from .plots import _save, output, require
+
+    plt = require()
     names = list(dict.fromkeys(r.configuration for r in bench.rows))
     methods = list(dict.fromkeys(r.method for r in bench.rows))
     markers = "osD^v<>ph*XP"
     ncol = min(2, len(names))
     nrow = -(-len(names) // ncol)
-    fig, axes = plt.subplots(nrow, ncol, figsize=(5.2 * ncol, 4.0 * nrow), sharey=True, squeeze=False)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(5.4 * ncol, 4.2 * nrow), sharey=True, squeeze=False)
     flat = list(axes.flat)
     for ax in flat[len(names):]:
         ax.set_visible(False)
@@ -242,39 +307,21 @@ def plot(bench: Bench, path: str) -> None:
             pts = [(r.seconds, max(r.relative_error, 1e-17)) for r in bench.rows
                    if r.configuration == name and r.method == m and r.seconds is not None]
             if pts:
-                t, e = zip(*pts, strict=True)
-                ax.loglog(t, e, markers[k % len(markers)], label=m, alpha=0.8)
+                tt, ee = zip(*pts, strict=True)
+                ax.loglog(tt, ee, markers[k % len(markers)], label=m, alpha=0.8)
         ax.set_title(name)
         ax.set_xlabel("wall time per threshold [s]")
         ax.grid(True, which="major", alpha=0.3)
     for row in axes:
         row[0].set_ylabel("relative error of the excess\n(exact agreement drawn at 1e-17)")
-    handles, labels = flat[0].get_legend_handles_labels()
-    for ax in flat[1:len(names)]:
+    handles, labels = [], []
+    for ax in flat[: len(names)]:
         for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
             if lab not in labels:
                 handles.append(h)
                 labels.append(lab)
-    fig.legend(handles, labels, loc="lower center", ncol=5, fontsize=8, frameon=False)
-    fig.suptitle(f"error against run time, sizes {', '.join(f'{s:g}' for s in sorted({r.size for r in bench.rows}))}"
-                 f" (disks, default walls)\n{bench.machine}", fontsize=9)
-    fig.tight_layout(rect=(0, 0.07, 1, 1))
-    from .plots import save
-
-    save(fig, path)
-
-
-def summary(bench: Bench) -> dict:
-    """Best error and time per (configuration, method) (for reports and tests)."""
-    out = {}
-    for r in bench.rows:
-        key = (r.configuration, r.method)
-        cur = out.setdefault(key, {"max_error": 0.0, "median_seconds": [], "failures": 0})
-        if r.relative_error is None:
-            cur["failures"] += 1
-        else:
-            cur["max_error"] = max(cur["max_error"], r.relative_error)
-            cur["median_seconds"].append(r.seconds)
-    for v in out.values():
-        v["median_seconds"] = statistics.median(v["median_seconds"]) if v["median_seconds"] else math.nan
-    return out
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=8, frameon=False)
+    sizes = ", ".join(f"{s:g}" for s in sorted({r.size for r in bench.rows}))
+    fig.suptitle(f"error against run time, sizes {sizes} (disks, default walls)\n{bench.machine}", fontsize=9)
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    _save(fig, out or output(path))

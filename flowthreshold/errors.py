@@ -1,4 +1,9 @@
-"""The one exception family of flowthreshold.  Only the CLI prints them."""
+"""The one exception family of flowthreshold.
+
+The library raises these; only the command line prints them (one line on
+stderr) and maps them to an exit code.  Errors carry data as attributes, never
+as text a caller would have to parse.
+"""
 
 from __future__ import annotations
 
@@ -10,32 +15,47 @@ class FlowThresholdError(Exception):
 
 
 class InputError(FlowThresholdError, ValueError):
-    """A parameter is outside its allowed range (CLI exit code 2)."""
+    """A parameter is outside its allowed range, or input text is malformed.
+
+    The message names the value and the allowed range (command line: exit 2).
+    """
 
     exit_code = 2
 
 
 class ConvergenceError(FlowThresholdError, ArithmeticError):
-    """A computation could not meet its tolerance; no number is returned."""
+    """A computation could not meet its tolerance; no number is returned.
+
+    ``attained`` is the best relative error estimate reached, if any.
+    """
 
     exit_code = 1
+
+    def __init__(self, message: str, attained: float | None = None):
+        super().__init__(message)
+        self.attained = attained
 
 
 class NoThresholdError(FlowThresholdError):
-    """The problem has no flow threshold in the range asked (e.g. the field never
-    exceeds mu_s, or the growth rate keeps one sign across the bracket)."""
+    """There is no flow threshold in the range asked.
+
+    ``reason`` is one of ``"flows"`` (the system flows at the lower end already),
+    ``"never"`` (the growth rate stays negative up to the upper end),
+    ``"no-size-effect"``; ``growth_rate`` is the growth rate at the end that
+    decides it, when one was computed, and ``where`` the parameter value there.
+    """
 
     exit_code = 1
 
+    def __init__(self, message: str, reason: str, growth_rate: float | None = None, where: float | None = None):
+        super().__init__(message)
+        self.reason = reason
+        self.growth_rate = growth_rate
+        self.where = where
 
-def check_positive(name: str, value: float, *, allow_zero: bool = False) -> float:
-    """Return ``value`` as a float, or raise InputError naming it and its range."""
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name}={value!r} is not a number; allowed: a finite number > 0") from None
-    ok = v >= 0 if allow_zero else v > 0
-    if not (v == v and abs(v) != float("inf") and ok):
-        rng = ">= 0" if allow_zero else "> 0"
-        raise InputError(f"{name}={value!r} is out of range; allowed: a finite number {rng}")
-    return v
+
+class NoFlowError(FlowThresholdError):
+    """A requested steady state does not exist (below the threshold, or a wall
+    speed no admissible mu_wall reaches)."""
+
+    exit_code = 1

@@ -1,17 +1,193 @@
-"""Material parameters of the NGF model (model.md section 1)."""
+"""Material constants and local rheology laws of the NGF model.
+
+A law is an object that gives the linear-stability source S(mu), its
+derivative, the coefficient ``b`` of the g^2 term and the local fluidity; the
+rest of the package asks the law and never compares its name.
+
+* :class:`LinearLaw` (2D disks, thesis eq. 3.1/3.3): mu = mu_s + b I,
+  S(mu) = mu - mu_s.
+* :class:`JopLaw` (3D spheres, thesis eq. 2.1/2.5): mu = mu_s + dmu/(I0/I + 1),
+  S(mu) = dmu (mu - mu_s)/(mu_2 - mu), b = dmu/I0, defined for mu < mu_2.
+"""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import Any
 
-from .errors import InputError, check_positive
+import numpy as np
 
-MU_S_RANGE = (1e-4, 10.0)
-"""mu_s accepted: the references cover 1e-3 to 1; a decade beyond each end is
-accepted (the tests check finite, consistent answers there)."""
-A_RANGE = (1e-6, 1e3)
-"""A accepted; what matters is size/(A d), checked against SCALED_SIZE_RANGE."""
+from . import checks
+from .errors import InputError
+
+
+class Law:
+    """Interface of a local rheology law (see the module docstring)."""
+
+    name: str = ""
+    mu_s: float
+    b: float
+
+    @property
+    def mu_max(self) -> float:
+        """Upper end of the stress ratios the law is defined for."""
+        return math.inf
+
+    @property
+    def affine(self) -> bool:
+        """Whether S is affine in mu (then a threshold in mu_wall is a linear eigenproblem)."""
+        return False
+
+    def source(self, mu):
+        """S(mu) (vectorised)."""
+        raise NotImplementedError
+
+    def source_excess(self, e):
+        """S(mu_s + e) computed without forming mu_s + e (full relative precision in e)."""
+        raise NotImplementedError
+
+    def dsource(self, mu):
+        """dS/dmu."""
+        raise NotImplementedError
+
+    def dsource_excess(self, e):
+        """dS/dmu at mu = mu_s + e, without forming mu_s + e."""
+        raise NotImplementedError
+
+    def excess_for_source(self, E: float) -> float:
+        """The excess e > 0 with S(mu_s + e) = E (E >= 0)."""
+        raise NotImplementedError
+
+    def local_fluidity(self, mu, p=1.0):
+        """Steady homogeneous fluidity sqrt(p) S(mu)/(b mu) where S > 0, else 0."""
+        mu = np.asarray(mu, float)
+        S = self.source(mu)
+        return np.where(S > 0, np.sqrt(p) * np.maximum(S, 0.0) / (self.b * mu), 0.0)
+
+    def with_mu_s(self, mu_s: float) -> Law:
+        raise NotImplementedError
+
+    def with_b(self, b: float) -> Law:
+        raise NotImplementedError
+
+    def describe(self) -> str:
+        raise NotImplementedError
+
+    def parameters(self) -> dict[str, float | None]:
+        """Fixed set of keys for every law: b, mu_2, I0 (None where not used)."""
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class LinearLaw(Law):
+    """mu = mu_s + b I: S(mu) = mu - mu_s (thesis eq. 3.1, 3.3)."""
+
+    mu_s: float
+    b: float = 1.0
+    name: str = "linear"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mu_s", checks.mu_s(self.mu_s))
+        object.__setattr__(self, "b", checks.positive("b", self.b))
+
+    @property
+    def affine(self) -> bool:
+        return True
+
+    def source(self, mu):
+        return np.asarray(mu, float) - self.mu_s
+
+    def source_excess(self, e):
+        return np.asarray(e, float) * 1.0
+
+    def dsource(self, mu):
+        return np.ones_like(np.asarray(mu, float))
+
+    def dsource_excess(self, e):
+        return np.ones_like(np.asarray(e, float))
+
+    def excess_for_source(self, E: float) -> float:
+        return float(E)
+
+    def with_mu_s(self, mu_s: float) -> LinearLaw:
+        return replace(self, mu_s=mu_s)
+
+    def with_b(self, b: float) -> LinearLaw:
+        return replace(self, b=b)
+
+    def describe(self) -> str:
+        return f"linear law: mu_s = {self.mu_s:g}, b = {self.b:g}"
+
+    def parameters(self) -> dict[str, float | None]:
+        return {"b": self.b, "mu_2": None, "I0": None}
+
+
+@dataclass(frozen=True)
+class JopLaw(Law):
+    """mu = mu_s + (mu_2 - mu_s)/(I0/I + 1): S = dmu (mu - mu_s)/(mu_2 - mu), b = dmu/I0
+    (thesis eq. 2.1, 2.5), defined for mu < mu_2."""
+
+    mu_s: float
+    mu_2: float
+    I0: float
+    name: str = "jop"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mu_s", checks.mu_s(self.mu_s))
+        mu_2 = checks.number("mu_2", self.mu_2)
+        if not mu_2 > self.mu_s:
+            raise InputError(f"mu_2={mu_2:g} is out of range; allowed: mu_2 > mu_s={self.mu_s:g}")
+        object.__setattr__(self, "mu_2", mu_2)
+        object.__setattr__(self, "I0", checks.positive("I0", self.I0))
+
+    @property
+    def dmu(self) -> float:
+        return self.mu_2 - self.mu_s
+
+    @property
+    def b(self) -> float:  # type: ignore[override]
+        return self.dmu / self.I0
+
+    @property
+    def mu_max(self) -> float:
+        return self.mu_2
+
+    def source(self, mu):
+        mu = np.asarray(mu, float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(mu < self.mu_2, self.dmu * (mu - self.mu_s) / (self.mu_2 - mu), np.inf)
+
+    def source_excess(self, e):
+        e = np.asarray(e, float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(e < self.dmu, self.dmu * e / (self.dmu - e), np.inf)
+
+    def dsource(self, mu):
+        mu = np.asarray(mu, float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(mu < self.mu_2, (self.dmu / (self.mu_2 - mu)) ** 2, np.inf)
+
+    def dsource_excess(self, e):
+        e = np.asarray(e, float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(e < self.dmu, (self.dmu / (self.dmu - e)) ** 2, np.inf)
+
+    def excess_for_source(self, E: float) -> float:
+        return float(E) * self.dmu / (self.dmu + float(E))
+
+    def with_mu_s(self, mu_s: float) -> JopLaw:
+        return replace(self, mu_s=mu_s)
+
+    def with_b(self, b: float) -> JopLaw:
+        # b = dmu / I0: a new b means a new I0 (mu_2 and mu_s stay)
+        return replace(self, I0=self.dmu / checks.positive("b", b))
+
+    def describe(self) -> str:
+        return f"Jop law: mu_s = {self.mu_s:g}, mu_2 = {self.mu_2:g}, I0 = {self.I0:g}"
+
+    def parameters(self) -> dict[str, float | None]:
+        return {"b": self.b, "mu_2": self.mu_2, "I0": self.I0}
 
 
 @dataclass(frozen=True)
@@ -21,95 +197,73 @@ class Material:
     Parameters
     ----------
     name : str
-        Label used in tables and CSV files.
-    mu_s : float
-        Static yield stress ratio [-], > 0.
+        Label used in tables and output files.
     A : float
-        Nonlocal amplitude [-], > 0.
-    law : {"linear", "jop"}
-        Local rheology: ``mu = mu_s + b I`` (linear) or the Jop law
-        ``mu = mu_s + (mu_2 - mu_s) / (I0/I + 1)``.
-    b : float, optional
-        Slope of the linear law [-].  Plays no part in a flow threshold.
-    mu_2, I0 : float, optional
-        Jop-law constants (required for ``law="jop"``), ``mu_2 > mu_s``.
+        Nonlocal amplitude [-], 1e-6 <= A <= 1e3.
+    law : Law
+        Local rheology (:class:`LinearLaw` or :class:`JopLaw`), which carries
+        mu_s and the rate-dependence constants.
     mu_valid_max : float, optional
-        Upper end of the stress-ratio range in which the local law was fitted;
-        thresholds above it carry a warning (the value is still returned).
+        Upper end of the stress ratios the local law was fitted on; results above
+        it carry a warning (they are still computed).
     """
 
     name: str
-    mu_s: float
     A: float
-    law: str = "linear"
-    b: float | None = None
-    mu_2: float | None = None
-    I0: float | None = None
+    law: Law
     mu_valid_max: float | None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "mu_s", check_positive("mu_s", self.mu_s))
-        object.__setattr__(self, "A", check_positive("A", self.A))
-        if not MU_S_RANGE[0] <= self.mu_s <= MU_S_RANGE[1]:
-            raise InputError(f"mu_s={self.mu_s:g} is out of range; allowed: {MU_S_RANGE[0]:g} <= mu_s <= "
-                             f"{MU_S_RANGE[1]:g} (the range the tool is tested on)")
-        if not A_RANGE[0] <= self.A <= A_RANGE[1]:
-            raise InputError(f"A={self.A:g} is out of range; allowed: {A_RANGE[0]:g} <= A <= {A_RANGE[1]:g}")
-        if self.law not in ("linear", "jop"):
-            raise InputError(f"law={self.law!r} is not known; allowed: linear, jop")
-        for key in ("b", "I0", "mu_valid_max"):
-            v = getattr(self, key)
-            if v is not None:
-                object.__setattr__(self, key, check_positive(key, v))
-        if self.law == "jop":
-            if self.mu_2 is None:
-                raise InputError("the Jop law needs mu_2; allowed: mu_2 > mu_s")
-            mu_2 = float(self.mu_2)
-            if not (math.isfinite(mu_2) and mu_2 > self.mu_s):
-                raise InputError(f"mu_2={self.mu_2!r} is out of range; allowed: mu_s={self.mu_s:g} < mu_2 < inf")
-            object.__setattr__(self, "mu_2", mu_2)
+        object.__setattr__(self, "A", checks.amplitude(self.A))
+        if not isinstance(self.law, Law):
+            raise InputError(f"law={self.law!r} is not a law; allowed: LinearLaw, JopLaw")
+        if self.mu_valid_max is not None:
+            object.__setattr__(self, "mu_valid_max", checks.positive("mu_valid_max", self.mu_valid_max))
 
     @property
-    def dmu(self) -> float:
-        """mu_2 - mu_s (Jop law only)."""
-        if self.law != "jop":
-            raise InputError(f"material {self.name!r} follows the linear law; dmu is defined for the Jop law only")
-        return self.mu_2 - self.mu_s  # type: ignore[operator]
+    def mu_s(self) -> float:
+        return self.law.mu_s
 
-    def with_overrides(self, mu_s: float | None = None, A: float | None = None) -> Material:
-        """A copy with ``mu_s`` and/or ``A`` replaced (validated again)."""
-        if mu_s is None and A is None:
-            return self
-        changes = {}
+    @property
+    def b(self) -> float:
+        return self.law.b
+
+    def with_overrides(self, mu_s: float | None = None, A: float | None = None, b: float | None = None) -> Material:
+        """A copy with mu_s, A and/or b replaced (validated again)."""
+        law = self.law
         if mu_s is not None:
-            changes["mu_s"] = mu_s
-        if A is not None:
-            changes["A"] = A
-        return replace(self, **changes)
+            law = law.with_mu_s(mu_s)
+        if b is not None:
+            law = law.with_b(b)
+        return replace(self, law=law, A=self.A if A is None else A)
 
-    def source(self, mu):
-        """The linear-stability source term S(mu): ``mu - mu_s`` (linear law) or
-        ``dmu (mu - mu_s) / (mu_2 - mu)`` (Jop law, defined for mu < mu_2)."""
-        if self.law == "linear":
-            return mu - self.mu_s
-        return self.dmu * (mu - self.mu_s) / (self.mu_2 - mu)
+    def warnings_for(self, mu_max: float, symbol: str = "mu_wall") -> tuple[str, ...]:
+        """The validated-range remark when a stress ratio exceeds mu_valid_max."""
+        if self.mu_valid_max is not None and mu_max > self.mu_valid_max:
+            return (f"{symbol}={mu_max:.4g} is above {self.mu_valid_max:g}, the upper end of the range in which the "
+                    f"{self.name} local law was fitted; computed anyway",)
+        return ()
 
-    def to_dict(self) -> dict:
-        return {k: getattr(self, k) for k in ("name", "law", "mu_s", "A", "b", "mu_2", "I0", "mu_valid_max")}
+    def describe(self) -> str:
+        return f"{self.name}, {self.law.describe()}, A = {self.A:g}"
+
+    def to_dict(self) -> dict[str, Any]:
+        """Fixed keys: name, law, mu_s, A, b, mu_2, I0, mu_valid_max (None where not used)."""
+        return {"name": self.name, "law": self.law.name, "mu_s": self.mu_s, "A": self.A, **self.law.parameters(),
+                "mu_valid_max": self.mu_valid_max}
 
 
-DISKS = Material("disks", mu_s=0.272, A=0.90, law="linear", b=1.168, mu_valid_max=0.5)
-"""2D disks, thesis chapter 3 (linear law fitted for mu < 0.5)."""
+DISKS = Material("disks", A=0.90, law=LinearLaw(mu_s=0.272, b=1.168), mu_valid_max=0.5)
+"""2D disks, thesis chapter 3: mu_s = 0.272, b = 1.168 (linear law fitted for mu < 0.5), A = 0.9."""
 
-GLASS_BEADS = Material(
-    "glass-beads", mu_s=0.3819, A=0.48, law="jop", b=(0.6435 - 0.3819) / 0.279, mu_2=0.6435, I0=0.279
-)
-"""3D glass beads, thesis section 2.2 (Jop law)."""
+GLASS_BEADS = Material("glass-beads", A=0.48, law=JopLaw(mu_s=0.3819, mu_2=0.6435, I0=0.279))
+"""3D glass beads, thesis section 2.2 (Jop law): mu_s = 0.3819, mu_2 = 0.6435, I0 = 0.279, A = 0.48."""
 
 MATERIALS: dict[str, Material] = {m.name: m for m in (DISKS, GLASS_BEADS)}
 
 
 def get_material(name: str) -> Material:
+    """The preset called ``name``."""
     try:
         return MATERIALS[name]
     except KeyError:

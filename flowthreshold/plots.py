@@ -1,144 +1,162 @@
-"""Pictures (the optional ``plot`` extra, matplotlib): loci and phase diagrams as
-the thesis draws them (size on the vertical axis, mu_wall or tan(theta) on the
-horizontal), and the four loci together (thesis Fig. 3.6)."""
+"""Pictures (the optional ``plot`` extra: matplotlib), drawn as the thesis draws
+them: size on the vertical axis, mu_wall (tan(theta) on the incline) on the
+horizontal; the flow / no-flow labels are placed from the data."""
 
 from __future__ import annotations
 
-import os
-import tempfile
-from pathlib import Path
+import numpy as np
 
 from .errors import InputError
-from .export import ordinary_mode
+from .export import Output
 
 INSTALL = "python -m pip install 'flowthreshold[plot]'  (or: python -m pip install matplotlib)"
 FORMATS = (".png", ".pdf", ".svg")
 
 
-def check_plot_path(path: str) -> None:
-    """Fail before any work: bad suffix, missing folder, or no matplotlib."""
-    p = Path(path)
-    if p.suffix.lower() not in FORMATS:
-        raise InputError(f"plot path {path!r} has suffix {p.suffix!r}; allowed: {', '.join(FORMATS)}")
-    parent = p.parent if str(p.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError(f"plot path {path!r}: folder {str(parent)!r} does not exist")
-    require_matplotlib()
-
-
-def require_matplotlib():
+def require():
+    """matplotlib.pyplot on the Agg backend, or an InputError saying how to install it."""
     try:
         import matplotlib
     except ImportError:
-        raise InputError(f"--plot needs matplotlib, which is not installed; install it with: {INSTALL}") from None
+        raise InputError(f"pictures need matplotlib, which is not installed; install it with: {INSTALL}") from None
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     return plt
 
 
-def save(fig, path: str) -> None:
-    """Write the figure atomically (temporary file in the folder, then rename)."""
-    import matplotlib.pyplot as plt
-
-    p = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=p.suffix, dir=p.parent if str(p.parent) else ".")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=150)
-        ordinary_mode(tmp)
-        os.replace(tmp, p)
-    except OSError as exc:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise InputError(f"plot path {str(p)!r} could not be written: {exc.strerror}") from None
-    finally:
-        plt.close(fig)
+def output(path: str) -> Output:
+    """The picture's Output, checked (suffix, folder, matplotlib) before any work."""
+    out = Output(path, "plot", FORMATS)
+    require()
+    out.claim()
+    return out
 
 
-def _axis_label(configuration: str) -> tuple[str, str]:
-    from .api import get_configuration
-
-    cfg = get_configuration(configuration)
-    x = r"$\tan\theta$" if configuration == "incline" else r"$\mu_w$"
-    return x, f"{cfg.size_symbol}/d"
+def _xlabel(cfg) -> str:
+    return r"$\tan\theta$" if cfg.angle else r"$\mu_w$"
 
 
-def plot_locus(L, path: str) -> None:
-    plt = require_matplotlib()
+def _label_regions(ax, x_curve: np.ndarray, y: np.ndarray, xlim: tuple[float, float], log: bool) -> None:
+    """'no flow' left of the curve and 'flow' right of it, each at a height where
+    its region is wide (the middle, in the axis' own scale, of the sizes where it
+    spans at least a third of the axis), half-way across the region there."""
+    ok = np.isfinite(x_curve) & np.isfinite(y)
+    if not ok.any():
+        return
+    xs, ys = x_curve[ok], y[ok]
+    lo, hi = xlim
+    for text, width, side in (("no flow", xs - lo, -1), ("flow", hi - xs, 1)):
+        wide = width >= (hi - lo) / 3
+        if not wide.any():
+            continue
+        yy = ys[wide]
+        ymid = float(np.sqrt(yy.min() * yy.max())) if log else 0.5 * float(yy.min() + yy.max())
+        order = np.argsort(ys)
+        xc = float(np.interp(ymid, ys[order], xs[order]))
+        xt = 0.5 * (lo + xc) if side < 0 else 0.5 * (xc + hi)
+        ax.text(xt, ymid, text, ha="center", va="center", fontsize=10)
+
+
+def _xlim(values: np.ndarray, mu_s: float) -> tuple[float, float]:
+    top = float(np.nanmax(values))
+    top = min(top, 0.5) if top > 0.5 and mu_s < 0.45 else top
+    span = max(top - mu_s, 1e-12)
+    return mu_s - 0.03 * span, top + 0.25 * span
+
+
+def locus(L, path: str, log: bool = False, out: Output | None = None) -> None:
+    """One threshold locus (thesis Figs. 3.3c, 3.4c, 3.5b), written to ``path``."""
+    _save(locus_figure(L, log), out or output(path))
+
+
+def locus_figure(L, log: bool = False):
+    plt = require()
     fig, ax = plt.subplots(figsize=(5, 5))
-    ax.plot(L.thresholds, L.sizes, "k-", lw=2)
-    ax.axvline(L.material.mu_s, color="0.5", ls=":", lw=1)
-    xl, yl = _axis_label(L.configuration)
-    _regions(ax, L.thresholds, L.sizes, L.material.mu_s)
-    ax.set_xlabel(xl)
-    ax.set_ylabel(yl)
-    ax.set_title(f"{L.configuration} (bc {L.bc}; {L.material.name}: $\\mu_s$={L.material.mu_s:g}, A={L.material.A:g})",
-                 fontsize=9)
+    cfg, m = L.configuration, L.material
+    ax.plot(L.thresholds, L.sizes, "k-", lw=2, label="threshold")
+    ax.axvline(m.mu_s, color="0.5", ls=":", lw=1)
+    if log:
+        ax.set_yscale("log")
+    xlim = _xlim(L.thresholds, m.mu_s)
+    ax.set_xlim(*xlim)
+    ax.set_ylim(float(np.nanmin(L.sizes)), float(np.nanmax(L.sizes)))
+    _label_regions(ax, L.thresholds, L.sizes, xlim, log)
+    ax.set_xlabel(_xlabel(cfg))
+    ax.set_ylabel(f"{cfg.size_symbol}/d")
+    ax.set_title(f"{cfg.title} ({cfg.describe_walls(L.walls)}; {m.name}: $\\mu_s$={m.mu_s:g}, A={m.A:g})", fontsize=9)
     fig.tight_layout()
-    save(fig, path)
+    return fig
 
 
-def _regions(ax, thresholds, sizes, mu_s) -> None:
-    """Axes as the thesis draws them, and the two regions labelled: no flow in
-    the lower left (small and weakly driven), flow in the upper right."""
-    import numpy as np
-
-    top = float(np.max(thresholds))
-    xmax = 0.5 if top > 0.5 else top
-    xmax = mu_s + 1.08 * (xmax - mu_s)
-    ax.set_xlim(mu_s - 0.02 * (xmax - mu_s), xmax)
-    ax.set_ylim(float(np.min(sizes)), float(np.max(sizes)))
-    ax.text(0.95, 0.92, "flow", transform=ax.transAxes, ha="right", va="top", fontsize=11)
-    ax.text(0.05, 0.06, "no flow", transform=ax.transAxes, ha="left", va="bottom", fontsize=11)
+def compare(loci: dict, path: str, log: bool = False, out: Output | None = None) -> None:
+    """Several loci on one chart (thesis Fig. 3.6), written to ``path``."""
+    _save(compare_figure(loci, log), out or output(path))
 
 
-def plot_compare(loci: dict, path: str) -> None:
-    """All four loci on one chart (thesis Fig. 3.6)."""
-    plt = require_matplotlib()
+def compare_figure(loci: dict, log: bool = False):
+    plt = require()
     fig, ax = plt.subplots(figsize=(5.5, 5))
-    styles = {"incline": "k-", "shear-gravity": "C0--", "annular": "C1-.", "chute": "C2:"}
-    mat = next(iter(loci.values())).material
-    for name, L in loci.items():
-        ax.plot(L.thresholds, L.sizes, styles.get(name, "-"), lw=2, label=f"{name} ({L.bc})")
-    ax.axvline(mat.mu_s, color="0.5", ls=":", lw=1)
-    ax.set_xlim(mat.mu_s - 0.005, 0.5)
-    sizes = next(iter(loci.values())).sizes
-    ax.set_ylim(float(sizes.min()), float(sizes.max()))
-    ax.set_xlabel(r"$\mu_w$ (incline: $\tan\theta$)")
-    ax.set_ylabel("size / d  (H, l, R, W)")
-    ax.legend(fontsize=8, loc="upper right", title="flow right of each curve,\nno flow left of it",
-              title_fontsize=8)
-    ax.set_title(f"flow thresholds ({mat.name}: $\\mu_s$={mat.mu_s:g}, A={mat.A:g})", fontsize=9)
+    styles = ("k-", "C0--", "C1-.", "C2:", "C3-")
+    first = next(iter(loci.values()))
+    m = first.material
+    for k, (_, L) in enumerate(loci.items()):
+        ax.plot(L.thresholds, L.sizes, styles[k % len(styles)], lw=2,
+                label=f"{L.configuration.title}: {L.configuration.size_symbol}/d ({L.walls.bc})")
+    ax.axvline(m.mu_s, color="0.5", ls=":", lw=1)
+    allx = np.concatenate([L.thresholds for L in loci.values()])
+    ax.set_xlim(*_xlim(allx, m.mu_s))
+    if log:
+        ax.set_yscale("log")
+    ax.set_ylim(float(np.nanmin(first.sizes)), float(np.nanmax(first.sizes)))
+    ax.set_xlabel(r"$\tan\theta$ or $\mu_w$")
+    ax.set_ylabel("size / d")
+    ax.legend(fontsize=8, loc="upper right", title="flow right of each curve, no flow left", title_fontsize=8)
+    ax.set_title(f"flow thresholds ({m.name}: $\\mu_s$={m.mu_s:g}, A={m.A:g})", fontsize=9)
     fig.tight_layout()
-    save(fig, path)
+    return fig
 
 
-def plot_phase(P, path: str) -> None:
+def phase(P, path: str, out: Output | None = None) -> None:
     """Growth-rate grid: colour = sign and size of lambda, the lambda = 0 contour,
-    and the closed-form threshold over it."""
-    import numpy as np
+    and the threshold locus over it; written to ``path``."""
+    _save(phase_figure(P), out or output(path))
 
-    plt = require_matplotlib()
-    fig, ax = plt.subplots(figsize=(5.5, 5))
-    lam = P.growth_rate
-    vmax = float(np.max(np.abs(lam))) or 1.0
+
+def phase_figure(P):
+    plt = require()
     from matplotlib.colors import SymLogNorm
 
-    norm = SymLogNorm(linthresh=vmax * 1e-3, vmin=-vmax, vmax=vmax)
+    fig, ax = plt.subplots(figsize=(5.8, 5))
+    lam = np.ma.masked_invalid(P.growth_rate)
+    vmax = float(np.nanmax(np.abs(P.growth_rate))) if np.isfinite(P.growth_rate).any() else 1.0
+    norm = SymLogNorm(linthresh=max(vmax * 1e-3, 1e-300), vmin=-vmax, vmax=vmax)
     mesh = ax.pcolormesh(P.mu_walls, P.sizes, lam, cmap="RdBu_r", norm=norm, shading="nearest")
     fig.colorbar(mesh, ax=ax, label=r"growth rate $\lambda$ [1/t$_0$]")
-    if lam.min() < 0 < lam.max() and min(lam.shape) > 1:
-        ax.contour(P.mu_walls, P.sizes, lam, levels=[0.0], colors="k", linewidths=1.5)
-    ax.plot(P.thresholds, P.sizes, "w--", lw=1, label="threshold (default route)")
-    xl, yl = _axis_label(P.configuration)
-    ax.set_xlabel(xl)
-    ax.set_ylabel(yl)
+    finite = np.isfinite(P.growth_rate)
+    if finite.all() and P.growth_rate.min() < 0 < P.growth_rate.max() and min(P.growth_rate.shape) > 1:
+        ax.contour(P.mu_walls, P.sizes, P.growth_rate, levels=[0.0], colors="k", linewidths=1.5)
+    ax.plot(P.thresholds, P.sizes, "w--", lw=1.2, label="threshold locus")
+    xx, yy = np.meshgrid(P.mu_walls, P.sizes)
+    for mask, text in ((finite & (P.growth_rate > 0), "flow"), (finite & (P.growth_rate <= 0), "no flow")):
+        if mask.sum() >= 2:
+            ax.text(float(np.mean(xx[mask])), float(np.mean(yy[mask])), text, ha="center", va="center", fontsize=11,
+                    bbox={"facecolor": "white", "alpha": 0.6, "edgecolor": "none"})
+    ax.set_xlabel(_xlabel(P.configuration))
+    ax.set_ylabel(f"{P.configuration.size_symbol}/d")
     ax.set_xlim(float(P.mu_walls.min()), float(P.mu_walls.max()))
     ax.set_ylim(float(P.sizes.min()), float(P.sizes.max()))
-    ax.text(0.95, 0.9, "flow", transform=ax.transAxes, ha="right", fontsize=11, color="k")
-    ax.text(0.05, 0.1, "no flow", transform=ax.transAxes, ha="left", fontsize=11, color="k")
-    ax.legend(fontsize=8, loc="upper center")
-    ax.set_title(f"{P.configuration} (bc {P.bc}): phase diagram", fontsize=9)
+    ax.legend(fontsize=8, loc="upper right")
+    ax.set_title(f"{P.configuration.title} ({P.configuration.describe_walls(P.walls)}): growth rate of g = 0",
+                 fontsize=9)
     fig.tight_layout()
-    save(fig, path)
+    return fig
+
+
+def _save(fig, out: Output) -> None:
+    import matplotlib.pyplot as plt
+
+    try:
+        out.save_figure(fig)
+    finally:
+        plt.close(fig)

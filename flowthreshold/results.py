@@ -1,129 +1,266 @@
-"""Immutable result records returned by the library."""
+"""Immutable result records.  Each owns its layout: ``to_dict()`` (JSON, one
+fixed set of keys, None where a field does not apply) and, for tables,
+``COLUMNS`` with ``rows()`` (CSV; ``to_records()`` gives dicts that pandas
+reads as is)."""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
+import numpy as np
+
+from .configurations.base import Configuration, Walls
 from .materials import Material
 
+MATERIAL_KEYS = ("material", "law", "mu_s", "A", "b", "mu_2", "I0")
 
-def _head(r) -> dict:
-    m = r.material
-    d = {"configuration": r.configuration, "bc": r.bc, "material": m.name, "law": m.law, "mu_s": m.mu_s, "A": m.A}
-    if m.law == "jop":
-        d["mu_2"] = m.mu_2
-    return d
+
+def _material(m: Material) -> dict[str, Any]:
+    d = m.to_dict()
+    return {"material": d["name"], "law": d["law"], "mu_s": d["mu_s"], "A": d["A"], "b": d["b"], "mu_2": d["mu_2"],
+            "I0": d["I0"]}
+
+
+def _walls(cfg: Configuration, walls: Walls) -> dict[str, Any]:
+    outer = cfg.outer.name if cfg.outer is not None and walls.outer is not None else None
+    return {"bc": walls.bc, "surface": walls.surface,
+            "outer_radius": walls.outer if outer == "outer_radius" else None,
+            "depth": walls.outer if outer == "depth" else None}
+
+
+def _angle(tan: float) -> float:
+    return math.degrees(math.atan(tan))
 
 
 @dataclass(frozen=True)
 class ThresholdResult:
-    """A flow threshold mu_wall (or tan(theta) on the incline) for one size.
+    """The flow threshold of one configuration at one size.
 
     Attributes
     ----------
-    configuration, bc : str
-        Flow configuration and wall boundary condition used.
-    surface : str or None
-        Free-surface condition (incline only).
-    material : Material
+    configuration : Configuration
     size : float
-        System size in grain diameters (H, l, R or W over d).
+        The configuration's size over d (H, l, R or W) [-].
+    walls : Walls
+        Wall conditions used (bc, surface, outer wall).
+    material : Material
     threshold : float
-        Flow threshold mu_wall [-] (tan(theta_stop) for the incline).
+        mu_wall at the threshold (tan(theta_stop) on the incline) [-].
     excess : float
-        ``threshold - mu_s``, carried with full relative precision (at large sizes
-        ``threshold`` itself rounds towards mu_s; use ``excess``).
+        ``threshold - mu_s`` with full relative precision (at large sizes
+        ``threshold`` rounds towards mu_s: use ``excess``).
     error_estimate : float
-        Estimated absolute error of ``threshold`` and of ``excess`` (the same
-        number).  How it is obtained depends on ``method`` (see the method's
-        docstring): a rounding bound for the exact incline formula, a
-        root-bracket plus function-noise bound for closed-form roots, the
-        difference of two resolutions plus a round-off floor for spectral
-        solves, and the working precision for mpmath.
+        Absolute, on ``threshold`` and ``excess`` alike (numerics.errormodel).
     method : str
-        Route actually used (``closed``, ``spectral``, ``mpmath``, ``eigen``).
+        Route used (``closed``, ``spectral``, ``mpmath``, ``eigen``).
     resolution : int or None
-        Collocation degree (spectral/eigen) or mpmath digits; None otherwise.
+        Unknowns of a spectral or eigen solve, mpmath digits, None for a formula.
     warnings : tuple of str
-        Non-fatal remarks (e.g. threshold outside the law's validated range).
-    outer : float or None
-        Annular: outer wall radius R_o/d; shear-gravity: layer depth/d (the
-        finite DEM cell, generic solver); None for the unbounded closed form.
     """
 
-    configuration: str
-    bc: str
-    material: Material
+    configuration: Configuration
     size: float
+    walls: Walls
+    material: Material
     threshold: float
     excess: float
     error_estimate: float
     method: str
     resolution: int | None = None
-    surface: str | None = None
-    warnings: tuple[str, ...] = field(default=())
-    outer: float | None = None
+    warnings: tuple[str, ...] = ()
 
-    @property
-    def value(self) -> float:
-        """Alias of ``threshold``."""
-        return self.threshold
+    COLUMNS = ("configuration", "size_symbol", "size", "bc", "surface", "outer_radius", "depth", *MATERIAL_KEYS,
+               "threshold", "excess", "error_estimate", "relative_error", "theta_deg", "theta_deg_error", "method",
+               "resolution", "status", "warning")
 
     @property
     def relative_error(self) -> float:
-        """Estimated relative error of ``excess``."""
-        return self.error_estimate / abs(self.excess) if self.excess else math.inf
+        """Estimated relative error of ``excess`` (0 where the excess is exactly 0)."""
+        return self.error_estimate / self.excess if self.excess else 0.0
 
     @property
     def theta_deg(self) -> float | None:
-        """Incline only: theta_stop = atan(threshold) in degrees."""
-        if self.configuration != "incline":
-            return None
-        return math.degrees(math.atan(self.threshold))
+        """theta_stop = atan(threshold) in degrees, for a slope configuration (incline)."""
+        return _angle(self.threshold) if self.configuration.angle else None
 
     @property
     def theta_deg_error(self) -> float | None:
-        if self.configuration != "incline":
+        if not self.configuration.angle:
             return None
         return math.degrees(self.error_estimate / (1.0 + self.threshold**2))
 
-    def to_dict(self) -> dict:
-        d = _head(self)
-        d.update(size=self.size, threshold=self.threshold, excess=self.excess, error_estimate=self.error_estimate,
-                 method=self.method, resolution=self.resolution)
-        if self.configuration == "incline":
-            d.update(surface=self.surface, theta_deg=self.theta_deg, theta_deg_error=self.theta_deg_error)
-        if self.outer is not None:
-            d["outer"] = self.outer
-        d["warnings"] = list(self.warnings)
-        return d
+    def to_dict(self) -> dict[str, Any]:
+        return {"configuration": self.configuration.name, "size_symbol": self.configuration.size_symbol,
+                "size": self.size, **_walls(self.configuration, self.walls), **_material(self.material),
+                "threshold": self.threshold, "excess": self.excess, "error_estimate": self.error_estimate,
+                "relative_error": self.relative_error, "theta_deg": self.theta_deg,
+                "theta_deg_error": self.theta_deg_error, "method": self.method, "resolution": self.resolution,
+                "status": "ok", "warnings": list(self.warnings)}
+
+    def row(self) -> list:
+        d = self.to_dict()
+        d["warning"] = "; ".join(self.warnings) or None
+        return [d[c] for c in self.COLUMNS]
 
 
 @dataclass(frozen=True)
 class CriticalSizeResult:
-    """The smallest size that can flow at a given mu_wall (the inverse problem).
+    """The size at which ``mu_wall`` is the threshold (smaller systems do not flow).
 
-    ``size`` is 0.0 when the configuration has no size effect (incline with
-    Neumann conditions at both ends), with a remark in ``warnings``.
-    ``error_estimate`` is absolute, on ``size``: the threshold's error mapped
-    through the local slope d(size)/d(mu_wall), plus the root bracket.
-    """
+    ``size`` is 0.0 when the configuration has no size effect (then every size
+    flows above mu_s; a remark in ``warnings``).  ``error_estimate`` is absolute,
+    on ``size``."""
 
-    configuration: str
-    bc: str
-    material: Material
+    configuration: Configuration
     mu_wall: float
+    walls: Walls
+    material: Material
     size: float
     error_estimate: float
     method: str
-    surface: str | None = None
-    warnings: tuple[str, ...] = field(default=())
+    warnings: tuple[str, ...] = ()
 
-    def to_dict(self) -> dict:
-        d = _head(self)
-        d.update(mu_wall=self.mu_wall, size=self.size, error_estimate=self.error_estimate, method=self.method)
-        if self.configuration == "incline":
-            d.update(surface=self.surface, theta_deg=math.degrees(math.atan(self.mu_wall)))
-        d["warnings"] = list(self.warnings)
-        return d
+    def to_dict(self) -> dict[str, Any]:
+        c = self.configuration
+        return {"configuration": c.name, "size_symbol": c.size_symbol, "mu_wall": self.mu_wall,
+                "theta_deg": _angle(self.mu_wall) if c.angle else None, **_walls(c, self.walls),
+                **_material(self.material), "size": self.size, "error_estimate": self.error_estimate,
+                "method": self.method, "status": "ok", "warnings": list(self.warnings)}
+
+
+@dataclass(frozen=True)
+class LocusPoint:
+    """One size of a locus: its ThresholdResult, or why it could not be computed."""
+
+    size: float
+    result: ThresholdResult | None
+    status: str = "ok"
+
+
+@dataclass(frozen=True)
+class Locus:
+    """Thresholds of one configuration over a set of sizes.
+
+    ``points`` hold every size in order; a point that could not be computed has
+    ``result`` None and its reason in ``status``.  The arrays (``sizes``,
+    ``thresholds``, ``excess``, ``error_estimates``) are NaN there.  ``route``
+    says how the locus was computed."""
+
+    configuration: Configuration
+    walls: Walls
+    material: Material
+    points: tuple[LocusPoint, ...]
+    route: str = "per-point"
+    sizes: np.ndarray = field(init=False, repr=False)
+    thresholds: np.ndarray = field(init=False, repr=False)
+    excess: np.ndarray = field(init=False, repr=False)
+    error_estimates: np.ndarray = field(init=False, repr=False)
+
+    COLUMNS = ThresholdResult.COLUMNS
+
+    def __post_init__(self) -> None:
+        def arr(attr):
+            a = np.array([getattr(p.result, attr) if p.result is not None else math.nan for p in self.points], float)
+            a.setflags(write=False)
+            return a
+
+        s = np.array([p.size for p in self.points], float)
+        s.setflags(write=False)
+        object.__setattr__(self, "sizes", s)
+        for name, attr in (("thresholds", "threshold"), ("excess", "excess"), ("error_estimates", "error_estimate")):
+            object.__setattr__(self, name, arr(attr))
+
+    @property
+    def results(self) -> tuple[ThresholdResult, ...]:
+        """The points that were computed."""
+        return tuple(p.result for p in self.points if p.result is not None)
+
+    @property
+    def failed(self) -> tuple[LocusPoint, ...]:
+        return tuple(p for p in self.points if p.result is None)
+
+    @property
+    def theta_deg(self) -> np.ndarray | None:
+        return np.degrees(np.arctan(self.thresholds)) if self.configuration.angle else None
+
+    def rows(self) -> list[list]:
+        out = []
+        for p in self.points:
+            if p.result is not None:
+                out.append(p.result.row())
+            else:
+                blank = {c: None for c in self.COLUMNS}
+                blank.update(configuration=self.configuration.name, size_symbol=self.configuration.size_symbol,
+                             size=p.size, **_walls(self.configuration, self.walls), **_material(self.material),
+                             status=p.status)
+                out.append([blank[c] for c in self.COLUMNS])
+        return out
+
+    def to_records(self) -> list[dict[str, Any]]:
+        """One dict per point with the CSV columns (``pandas.DataFrame(locus.to_records())``)."""
+        return [dict(zip(self.COLUMNS, r, strict=True)) for r in self.rows()]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"configuration": self.configuration.name, "route": self.route, "points": self.to_records()}
+
+    def to_csv(self, path) -> None:
+        """Write one row per point (atomically; ``-`` for stdout)."""
+        from .export import write_csv
+
+        write_csv(path, self.COLUMNS, self.rows())
+
+
+@dataclass(frozen=True)
+class PhaseGrid:
+    """Growth rate lambda on a (size, mu_wall) grid: flow where lambda > 0.
+
+    ``growth_rate[i, j]`` at ``sizes[i]``, ``mu_walls[j]``, with its error;
+    NaN and a ``status`` where a point could not be computed; ``thresholds[i]``
+    from the configuration's default route, to read the sign against."""
+
+    configuration: Configuration
+    walls: Walls
+    material: Material
+    sizes: np.ndarray
+    mu_walls: np.ndarray
+    growth_rate: np.ndarray
+    growth_rate_error: np.ndarray
+    resolution: np.ndarray
+    thresholds: np.ndarray
+    status: tuple[tuple[str, ...], ...]
+
+    COLUMNS = ("configuration", "size_symbol", "size", "mu_wall", "bc", "surface", "outer_radius", "depth",
+               *MATERIAL_KEYS, "growth_rate", "growth_rate_error", "flows", "threshold", "resolution", "status")
+
+    @property
+    def flows(self) -> np.ndarray:
+        return self.growth_rate > 0
+
+    def rows(self) -> list[list]:
+        c = self.configuration
+        head = {**_walls(c, self.walls), **_material(self.material)}
+        out = []
+        for i, s in enumerate(self.sizes):
+            for j, mw in enumerate(self.mu_walls):
+                lam = float(self.growth_rate[i, j])
+                ok = math.isfinite(lam)
+                d = {"configuration": c.name, "size_symbol": c.size_symbol, "size": float(s), "mu_wall": float(mw),
+                     **head, "growth_rate": lam if ok else None,
+                     "growth_rate_error": float(self.growth_rate_error[i, j]) if ok else None,
+                     "flows": bool(lam > 0) if ok else None, "threshold": float(self.thresholds[i]),
+                     "resolution": int(self.resolution[i, j]) if ok else None, "status": self.status[i][j]}
+                out.append([d[k] for k in self.COLUMNS])
+        return out
+
+    def to_records(self) -> list[dict[str, Any]]:
+        return [dict(zip(self.COLUMNS, r, strict=True)) for r in self.rows()]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"configuration": self.configuration.name, "points": self.to_records()}
+
+    def to_csv(self, path) -> None:
+        from .export import write_csv
+
+        write_csv(path, self.COLUMNS, self.rows())

@@ -1,133 +1,275 @@
-"""CLI: exit codes, one-line errors, JSON and CSV output (no pandas needed)."""
+"""The command line: one fixed schema per command, one-line errors with the right
+exit code, outputs written whole or not at all, and every defect of the 0.1
+review (issue 8, section 2), each with the check that failed before the fix."""
 
 import csv
-import io
+import errno
 import json
 import os
+from pathlib import Path
 
 import pytest
 
+import flowthreshold as ft
+from flowthreshold import cli
 from flowthreshold.cli import main
 
 
 def run(capsys, *args):
-    code = main(list(args))
+    rc = main(list(args))
     out, err = capsys.readouterr()
-    return code, out, err
+    return rc, out, err
 
 
-def test_threshold_json(capsys):
-    code, out, err = run(capsys, "threshold", "shear-gravity", "--size", "23.5", "--json")
-    assert code == 0 and err == ""
+def one_line(err):
+    return err.count("\n") == 1 and "Traceback" not in err
+
+
+# ---------------------------------------------------------------- basics
+
+def test_version_and_short_help(capsys):
+    rc, out, _ = run(capsys, "--version")
+    assert rc == 0 and out.strip() == f"flowthreshold {ft.__version__}"
+    rc, out, _ = run(capsys, "-h")
+    assert rc == 0 and "threshold" in out and "locus" in out
+    rc, out, _ = run(capsys, "threshold", "-h")
+    assert rc == 0 and "--outer-radius" in out and "shear-gravity: spectral, mpmath, eigen" in " ".join(out.split())
+    assert "same condition --bc" in " ".join(out.split())
+
+
+def test_threshold_text_and_json(capsys):
+    rc, out, _ = run(capsys, "threshold", "annular", "--size", "26")
+    assert rc == 0 and "mu_wall threshold = 0.3511707816220" in out and "spectral" in out
+    rc, out, _ = run(capsys, "threshold", "incline", "--size", "10", "--material", "glass-beads", "--json")
     d = json.loads(out)
-    assert d["threshold"] == pytest.approx(0.3202106708077296, abs=1e-13)
-    assert 0 < d["error_estimate"] < 1e-12 and d["bc"] == "neumann"
+    assert d["threshold"] == pytest.approx(0.387463979956532, rel=1e-14) and d["law"] == "jop"
 
 
-def test_incline_glass_beads_reports_degrees(capsys):
-    code, out, _ = run(capsys, "threshold", "incline", "--size", "10", "--material", "glass-beads", "--json")
+def test_json_schema_is_fixed_across_cases(capsys):
+    keys = None
+    for args in (["threshold", "incline", "--size", "10"], ["threshold", "annular", "--size", "26"],
+                 ["threshold", "annular", "--size", "26", "--outer-radius", "52"],
+                 ["threshold", "shear-gravity", "--size", "47", "--depth", "60"],
+                 ["threshold", "incline", "--size", "10", "--material", "glass-beads"]):
+        rc, out, _ = run(capsys, *args, "--json")
+        d = json.loads(out)
+        assert rc == 0
+        keys = keys or list(d)
+        assert list(d) == keys, args
+    assert {"outer_radius", "depth", "mu_2", "surface", "theta_deg"} <= set(keys) and "outer" not in keys
+    rc, out, _ = run(capsys, "threshold", "annular", "--size", "26", "--outer-radius", "52", "--json")
     d = json.loads(out)
-    assert code == 0 and d["law"] == "jop"
-    assert d["theta_deg"] == pytest.approx(21.17955511670, abs=1e-9)
-    code, out, _ = run(capsys, "threshold", "incline", "--size", "10", "--material", "glass-beads")
-    assert "theta_stop" in out and "deg" in out
+    assert d["outer_radius"] == 52.0 and d["depth"] is None and d["mu_2"] is None and d["surface"] is None
 
 
-def test_critical_size_json(capsys):
-    code, out, _ = run(capsys, "critical-size", "annular", "--mu-wall", "0.35", "--json")
+def test_locus_csv_header_and_pandas_records(tmp_path, capsys):
+    path = tmp_path / "l.csv"
+    rc, _, err = run(capsys, "locus", "chute", "--sizes", "10,20", "--csv", str(path))
+    assert rc == 0 and "wrote 2 rows" in err
+    rows = list(csv.DictReader(path.read_text().splitlines()))
+    assert list(rows[0]) == list(ft.Locus.COLUMNS) and rows[0]["status"] == "ok"
+    recs = ft.locus("chute", [10, 20]).to_records()
+    assert list(recs[0]) == list(ft.Locus.COLUMNS) and recs[1]["size"] == 20.0
+
+
+def test_materials_phase_compare_eigen_json(capsys):
+    rc, out, _ = run(capsys, "materials", "--json")
+    assert rc == 0 and {m["name"] for m in json.loads(out)} == {"disks", "glass-beads"}
+    rc, out, _ = run(capsys, "phase", "chute", "--mu-wall", "0.3,0.45", "--size", "10,40", "--json")
     d = json.loads(out)
-    assert code == 0 and d["size"] == pytest.approx(26.5383266839, rel=1e-10) and "error_estimate" in d
+    assert rc == 0 and len(d["points"]) == 4 and {"growth_rate", "flows", "status"} <= set(d["points"][0])
+    rc, out, _ = run(capsys, "compare", "--sizes", "10,50", "--bc", "dirichlet", "--json")
+    d = json.loads(out)
+    assert rc == 0 and all(p["bc"] == "dirichlet" for L in d.values() for p in L["points"])
+    rc, out, _ = run(capsys, "eigen", "--field", "mu_w/(1 + x/23.5)", "--domain", "0:60", "--threshold-in", "mu_w",
+                     "--json")
+    d = json.loads(out)
+    assert rc == 0 and d["kind"] == "threshold" and "threshold" in d and "value" not in d
+    assert d["inputs"]["field"] == "mu_w/(1 + x/23.5)" and d["inputs"]["domain"] == [0.0, 60.0]
 
 
-def test_locus_csv_rows_and_columns(tmp_path, capsys):
-    p = tmp_path / "chute.csv"
-    code, _, _ = run(capsys, "locus", "chute", "--sizes", "10,20,30,40,60", "--csv", str(p))
-    assert code == 0
-    rows = list(csv.DictReader(io.StringIO(p.read_text())))
-    assert len(rows) == 5
-    for col in ("configuration", "bc", "mu_s", "A", "size", "threshold", "error_estimate"):
-        assert col in rows[0]
-    assert float(rows[1]["threshold"]) == pytest.approx(0.3788922448422032, abs=1e-15)
-    assert not [f for f in os.listdir(tmp_path) if f.endswith(".tmp")]
+def test_critical_size_with_a_finite_cell(capsys):
+    rc, out, _ = run(capsys, "critical-size", "annular", "--mu-wall", "0.35", "--outer-radius", "200", "--json")
+    d = json.loads(out)
+    assert rc == 0 and d["outer_radius"] == 200.0 and d["size"] == pytest.approx(26.538326683929, rel=1e-6)
+    rc, out, _ = run(capsys, "critical-size", "shear-gravity", "--mu-wall", "0.33", "--depth", "60", "--json")
+    assert rc == 0 and json.loads(out)["depth"] == 60.0
 
 
-def test_locus_csv_stdout_and_log_grid(capsys):
-    code, out, _ = run(capsys, "locus", "incline", "--min", "5", "--max", "500", "--points", "7", "--log",
-                       "--csv", "-")
-    rows = list(csv.DictReader(io.StringIO(out)))
-    assert code == 0 and len(rows) == 7
-    assert float(rows[-1]["size"]) == pytest.approx(500) and rows[0]["theta_deg"]
+# ---------------------------------------------------------------- defects of 0.1
+
+@pytest.mark.parametrize("command", [
+    ["locus", "chute", "--sizes", "10,20,30"],
+    ["phase", "chute", "--mu-wall", "0.3,0.4", "--size", "10,20"],
+    ["compare", "--sizes", "10,20"],
+])
+def test_ctrl_c_exits_130_in_one_line_and_leaves_no_file(tmp_path, capsys, monkeypatch, command):
+    path = tmp_path / "out.csv"
+
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+
+    for name in ("locus", "phase", "compare"):
+        monkeypatch.setattr(f"flowthreshold.loci.{name}", interrupted)
+    rc, out, err = run(capsys, *command, "--csv", str(path))
+    assert rc == 130 and one_line(err) and "interrupted" in err
+    assert list(tmp_path.iterdir()) == []
 
 
-def test_compare_csv(tmp_path, capsys):
-    p = tmp_path / "fig36.csv"
-    code, _, _ = run(capsys, "compare", "--points", "5", "--csv", str(p), "--quiet")
-    rows = list(csv.DictReader(io.StringIO(p.read_text())))
-    assert code == 0 and len(rows) == 20
-    assert {r["configuration"] for r in rows} == {"incline", "shear-gravity", "annular", "chute"}
+def test_ctrl_c_in_bench(capsys, monkeypatch, tmp_path):
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr("flowthreshold.bench.run_bench", interrupted)
+    rc, _, err = run(capsys, "bench", "--csv", str(tmp_path / "b.csv"))
+    assert rc == 130 and one_line(err) and list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize(
-    "args,needle",
-    [
-        (["threshold", "annular", "--size", "-1"], "size=-1.0"),
-        (["threshold", "annular", "--size", "nan"], "size=nan"),
-        (["threshold", "annular", "--size", "inf"], "size=inf"),
-        (["threshold", "annular", "--size", "3", "--mu-s", "0"], "mu_s=0.0"),
-        (["threshold", "annular", "--size", "3", "--A", "-2"], "A=-2.0"),
-        (["threshold", "annulus", "--size", "3"], "annulus"),
-        (["threshold", "chute", "--size", "3", "--bc", "robin"], "robin"),
-        (["threshold", "chute", "--size", "3", "--surface", "neumann"], "incline only"),
-        (["critical-size", "annular", "--mu-wall", "0.25"], "mu_wall=0.25"),
-        (["locus", "chute", "--sizes", "10,x"], "'x'"),
-        (["locus", "chute", "--min", "10", "--max", "5"], "10..5"),
-        (["threshold", "chute", "--size", "3", "--material", "sand"], "sand"),
-    ],
-)
-def test_bad_input_one_line_exit_2(capsys, args, needle):
-    code, out, err = run(capsys, *args)
-    assert code == 2
-    assert out == ""
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: ") and needle in lines[0]
-    assert "Traceback" not in err
+def test_mpmath_failure_is_one_line_and_a_convergence_error(capsys):
+    for args in (["threshold", "annular", "--size", "1e5", "--method", "mpmath"],
+                 ["locus", "shear-gravity", "--sizes", "1e5", "--method", "mpmath"]):
+        rc, out, err = run(capsys, *args)
+        assert rc == 1 and one_line(err), args
+    with pytest.raises(ft.ConvergenceError):
+        ft.threshold("annular", 1e5, method="mpmath")
 
 
-def test_unwritable_csv_writes_nothing(tmp_path, capsys):
-    target = tmp_path / "missing" / "x.csv"
-    code, _, err = run(capsys, "locus", "chute", "--sizes", "10", "--csv", str(target))
-    assert code == 2 and "does not exist" in err and not target.exists()
-    d = tmp_path / "ro"
-    d.mkdir()
-    os.chmod(d, 0o500)
-    try:
-        if os.access(d, os.W_OK):  # root ignores permissions: check the directory case instead
-            code, _, err = run(capsys, "locus", "chute", "--sizes", "10", "--csv", str(tmp_path))
-            assert code == 2 and "directory" in err
-        else:
-            code, _, err = run(capsys, "locus", "chute", "--sizes", "10", "--csv", str(d / "x.csv"))
-            assert code == 2 and "not writable" in err
-    finally:
-        os.chmod(d, 0o700)
-    assert list(d.iterdir()) == []
+def test_jop_small_sizes_answer_consistently_and_never_blame_the_input(capsys):
+    got = []
+    for rtol in ("1e-4", "1e-6", "1e-10"):
+        rc, out, err = run(capsys, "threshold", "annular", "--size", "2", "--material", "glass-beads", "--rtol", rtol,
+                           "--json")
+        assert rc == 0, err
+        got.append(json.loads(out))
+    best = got[-1]
+    assert best["threshold"] == pytest.approx(0.6126, abs=1e-4)
+    for d in got:
+        assert abs(d["threshold"] - best["threshold"]) <= d["error_estimate"] + best["error_estimate"]
+    for size in ("1", "1.5"):
+        rc, out, err = run(capsys, "threshold", "annular", "--size", size, "--material", "glass-beads")
+        assert rc in (0, 1) and "bracket" not in err and (rc == 0 or one_line(err))
 
 
-def test_existing_csv_is_replaced_atomically(tmp_path, capsys):
-    p = tmp_path / "a.csv"
-    p.write_text("old\n")
-    code, _, _ = run(capsys, "locus", "incline", "--sizes", "1,2", "--csv", str(p))
-    assert code == 0 and p.read_text().startswith("configuration,")
+def test_a_locus_completes_every_point_it_can(tmp_path, capsys):
+    """Dirichlet walls, Jop law: the small sizes have no threshold below mu_2."""
+    path = tmp_path / "l.csv"
+    rc, _, err = run(capsys, "locus", "annular", "--sizes", "1,2,20", "--material", "glass-beads", "--bc", "dirichlet",
+                     "--csv", str(path))
+    rows = list(csv.DictReader(path.read_text().splitlines()))
+    assert rc == 1 and len(rows) == 3 and err.strip().splitlines()[-1].startswith("error: 2 of 3 point(s)")
+    assert rows[0]["threshold"] == "" and "no threshold" in rows[0]["status"] and rows[2]["status"] == "ok"
 
 
-def test_materials_and_help(capsys):
-    code, out, _ = run(capsys, "materials")
-    assert code == 0 and "glass-beads" in out and "0.3819" in out
-    code, out, _ = run(capsys, "--help")
-    assert code == 0 and "locus" in out
+def test_eigen_tight_tolerance_is_met_or_refused_and_the_domain_is_kept(capsys):
+    rc, out, err = run(capsys, "eigen", "--field", "0.2+1.0*exp(-((x-50)/0.5)^2)", "--domain", "0:100",
+                       "--bc-right", "dirichlet", "--rtol", "1e-12", "--json")
+    if rc == 0:
+        d = json.loads(out)
+        assert d["converged"] and d["error_estimate"] <= 1e-12 * max(abs(d["growth_rate"]), 0.072)
+        assert d["domain_used"] == [0.0, 100.0]
+    else:
+        assert rc == 1 and one_line(err)
 
 
-def test_locus_table_and_no_progress_when_piped(capsys):
-    code, out, err = run(capsys, "locus", "annular", "--points", "30", "--min", "10")
-    assert code == 0 and "annular" in out and err == ""
-    code, out, err = run(capsys, "locus", "annular", "--points", "30")
-    assert code == 0 and err.startswith("warning: 1 point(s) above mu_wall = 0.5")
+def test_bench_times_warm_calls():
+    import time
+
+    from flowthreshold.bench import timed
+
+    calls = []
+
+    def slow_first():
+        calls.append(1)
+        if len(calls) == 1:
+            time.sleep(0.4)
+        return 1.0
+
+    _, sec, rep = timed(slow_first)
+    assert sec < 0.05 and rep >= 2
+
+
+@pytest.mark.parametrize("flag,suffix", [("--csv", ".csv"), ("--plot", ".png")])
+def test_unwritable_output_paths_are_one_line(capsys, flag, suffix):
+    rc, out, err = run(capsys, "locus", "chute", "--sizes", "10", flag, "/proc/x" + suffix)
+    assert rc == 2 and one_line(err) and "/proc/x" in err
+
+
+def test_a_full_disk_is_not_bad_input(tmp_path, capsys, monkeypatch):
+    path = tmp_path / "l.csv"
+    real_open = open
+
+    def full(file, mode="r", *a, **k):
+        if "w" in mode and str(file).startswith(str(tmp_path)):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real_open(file, mode, *a, **k)
+
+    monkeypatch.setattr("builtins.open", full)
+    rc, _, err = run(capsys, "locus", "chute", "--sizes", "10", "--csv", str(path))
+    assert rc == 1 and one_line(err) and "No space left" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_tables_keep_their_width_when_piped(capsys):
+    rc, out, _ = run(capsys, "locus", "chute", "--sizes", "10,20")
+    assert rc == 0 and "…" not in out and "0.450733677345" in out
+
+
+def test_messages_name_values_as_users_write_them(capsys):
+    rc, _, err = run(capsys, "threshold", "chute", "--size", "-5")
+    assert rc == 2 and one_line(err) and "W=-5" in err and "np." not in err
+    rc, _, err = run(capsys, "threshold", "chute", "--size", "10", "--A", "0")
+    assert rc == 2 and "1e-06 <= A <= 1000" in err
+    rc, _, err = run(capsys, "threshold", "chute", "--size", "10", "--rtol", "1")
+    assert rc == 2 and "1e-15 <= rtol <= 0.01" in err
+    rc, out, err = run(capsys, "threshold", "annular", "--size", "1e14", "--method", "eigen", "--rtol", "1e-8")
+    assert "domain end" not in err and (rc == 0 or one_line(err))
+
+
+def test_library_errors_do_not_speak_in_command_line_flags():
+    msgs = []
+    for call in (lambda: ft.threshold("annular", 26, ft.GLASS_BEADS, method="spectral"),
+                 lambda: ft.parameter_threshold(ft.Family(lambda x, p: p * p + 0 * x, (0.0, 1.0), "p")),
+                 lambda: ft.threshold("chute", 10, outer_radius=5)):
+        with pytest.raises(ft.FlowThresholdError) as exc:
+            call()
+        msgs.append(str(exc.value))
+    assert not any("--" in m for m in msgs), msgs
+
+
+def test_internal_errors_say_so_and_how_to_see_the_traceback(capsys, monkeypatch):
+    def broken(*a, **k):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr("flowthreshold.thresholds.threshold", broken)
+    rc, _, err = run(capsys, "threshold", "chute", "--size", "10")
+    assert rc == 1 and one_line(err) and "internal error" in err and "--debug" in err
+    monkeypatch.setitem(cli._DEBUG, "on", False)
+    rc, _, err = run(capsys, "--debug", "threshold", "chute", "--size", "10")
+    assert rc == 1 and "Traceback" in err
+
+
+def test_bad_choices_list_what_is_allowed(capsys):
+    rc, _, err = run(capsys, "threshold", "annulus", "--size", "3")
+    assert rc == 2 and one_line(err)
+    rc, _, err = run(capsys, "threshold", "chute", "--size", "3", "--method", "closed", "--material", "glass-beads")
+    assert rc == 2 and one_line(err) and "allowed: auto, eigen" in err
+    rc, _, err = run(capsys, "threshold", "chute", "--size", "3", "--surface", "dirichlet")
+    assert rc == 2 and "incline only" in err
+
+
+def test_outputs_are_written_whole(tmp_path, capsys):
+    path = tmp_path / "p.png"
+    rc, _, err = run(capsys, "locus", "annular", "--min", "20", "--max", "500", "--points", "20", "--log", "--plot",
+                     str(path), "--quiet")
+    assert rc == 0 and err == "" and path.stat().st_size > 10_000
+    assert [p.name for p in tmp_path.iterdir()] == ["p.png"]
+    assert oct(path.stat().st_mode & 0o777) != "0o600"
+
+
+def test_readme_commands_are_the_ones_ci_runs():
+    root = Path(__file__).parent.parent
+    readme = (root / "README.md").read_text()
+    ci = (root / ".ci" / "run").read_text()
+    test_cmd = next(line.strip() for line in readme.splitlines() if "pip install" in line and "[test]" in line)
+    assert test_cmd in ci
+    assert "../shared" not in readme and (root / "docs" / "model.md").exists()

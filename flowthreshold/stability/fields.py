@@ -125,7 +125,10 @@ class _Parser:
     def atom(self):
         kind, val, pos = self.take()
         if kind == "num":
-            return ("num", float(val))
+            v = float(val)
+            if not math.isfinite(v):
+                raise InputError(f"field expression: the number {val} is out of range; allowed: finite numbers")
+            return ("num", v)
         if kind == "name":
             if val in FUNCTIONS_1 or val in FUNCTIONS_N:
                 self.take("(")
@@ -199,9 +202,11 @@ def _eval(node, x, env):
 
 
 def _kink_args(node):
-    """Expressions whose zeros are kinks: the argument of abs, a - b of min/max."""
+    """Expressions whose zeros are points where the field is not smooth: the
+    argument of abs, sqrt and log, a - b of min/max, the base of a power whose
+    exponent is not a whole number, and a denominator (a pole)."""
     if node[0] == "call":
-        if node[1] == "abs":
+        if node[1] in ("abs", "sqrt", "log"):
             yield node[2][0]
         elif node[1] in FUNCTIONS_N:
             args = node[2]
@@ -210,10 +215,14 @@ def _kink_args(node):
                     yield ("-", args[i], args[j])
         for a in node[2]:
             yield from _kink_args(a)
-    else:
-        for child in node[1:]:
-            if isinstance(child, tuple):
-                yield from _kink_args(child)
+        return
+    if node[0] == "^" and not (node[2][0] == "num" and float(node[2][1]).is_integer() and node[2][1] >= 0):
+        yield node[1]
+    if node[0] == "/":
+        yield node[2]
+    for child in node[1:]:
+        if isinstance(child, tuple):
+            yield from _kink_args(child)
 
 
 @dataclass(frozen=True)
@@ -235,12 +244,16 @@ class Expression:
         return np.broadcast_to(v, x.shape).astype(float) if v.shape != x.shape else v
 
     def kinks(self, domain: tuple[float, float], params: dict) -> tuple[float, ...]:
-        """Points inside ``domain`` where abs/min/max switch branch."""
+        """Points inside ``domain`` where abs/min/max switch branch, or the argument
+        of sqrt/log or a fractional power's base crosses or touches zero (located by
+        a sign change or a sampled zero, refined by bisection).  Zeros at the ends
+        are not returned (they are not element boundaries: the mesh grades towards
+        them where the field needs it)."""
         a, b = domain
         if math.isinf(b):
-            grid = a + max(abs(a), 1.0) * np.concatenate([[0.0], np.geomspace(1e-6, 1e6, 4000)])
+            grid = a + max(abs(a), 1.0) * np.concatenate([[0.0], np.geomspace(1e-9, 1e13, 20000)])
         else:
-            grid = np.linspace(a, b, 4001)
+            grid = np.linspace(a, b, 20001)
         found = []
         with np.errstate(all="ignore"):
             for arg in _kink_args(self.tree):
@@ -248,26 +261,55 @@ class Expression:
                 v = f(grid)
                 s = np.sign(v)
                 for k in np.nonzero((s[:-1] * s[1:] < 0) & np.isfinite(v[:-1]) & np.isfinite(v[1:]))[0]:
-                    lo, hi = grid[k], grid[k + 1]
-                    flo = v[k]
-                    for _ in range(200):  # bisection to the last bit
-                        mid = 0.5 * (lo + hi)
-                        if mid in (lo, hi):
-                            break
-                        fm = float(f(np.array([mid]))[0])
-                        if (fm < 0) == (flo < 0):
-                            lo, flo = mid, fm
-                        else:
-                            hi = mid
-                    found.append(0.5 * (lo + hi))
+                    found.append(_bisect(f, float(grid[k]), float(grid[k + 1]), float(v[k])))
+                av = np.abs(v)
                 for k in np.nonzero(v[1:-1] == 0)[0] + 1:  # exact zero on a grid point
                     found.append(float(grid[k]))
+                # a double zero (sqrt((x-3)^2)): a local minimum of |arg| that dips to ~0
+                loc = np.nonzero((av[1:-1] < av[:-2]) & (av[1:-1] <= av[2:]) & np.isfinite(av[1:-1]))[0] + 1
+                scale = float(np.nanmax(av[np.isfinite(av)])) if np.any(np.isfinite(av)) else 0.0
+                for k in loc:
+                    if av[k] <= 1e-6 * scale and (grid[k + 1] - grid[k - 1]) > 0:
+                        found.append(_golden_zero(lambda t, f=f: abs(float(f(np.array([t]))[0])),
+                                                  float(grid[k - 1]), float(grid[k + 1])))
         span = (b - a) if math.isfinite(b) else max(abs(a), 1.0)
         out: list[float] = []
         for p in sorted(found):
             if a + 1e-9 * span < p < b - 1e-9 * span and (not out or p - out[-1] > 1e-9 * span):
                 out.append(p)
         return tuple(out)
+
+
+def _bisect(f, lo: float, hi: float, flo: float) -> float:
+    for _ in range(200):  # bisection to the last bit
+        mid = 0.5 * (lo + hi)
+        if mid in (lo, hi):
+            break
+        fm = float(f(np.array([mid]))[0])
+        if (fm < 0) == (flo < 0):
+            lo, flo = mid, fm
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def _golden_zero(f, lo: float, hi: float) -> float:
+    """The minimiser of a unimodal f >= 0 in [lo, hi] (golden section to the last bit)."""
+    r = 0.5 * (math.sqrt(5.0) - 1.0)
+    c, d = hi - r * (hi - lo), lo + r * (hi - lo)
+    fc, fd = f(c), f(d)
+    for _ in range(200):
+        if hi - lo <= 4e-16 * max(abs(lo), abs(hi), 1e-300):
+            break
+        if fc <= fd:
+            hi, d, fd = d, c, fc
+            c = hi - r * (hi - lo)
+            fc = f(c)
+        else:
+            lo, c, fc = c, d, fd
+            d = lo + r * (hi - lo)
+            fd = f(d)
+    return 0.5 * (lo + hi)
 
 
 def parse_expression(text: str) -> Expression:
@@ -294,7 +336,7 @@ def parse_expression(text: str) -> Expression:
 # ---------------------------------------------------------------------------
 # CSV profiles
 
-MAX_ROWS = 150
+MAX_ROWS = 2000
 
 
 @dataclass(frozen=True)
@@ -302,12 +344,11 @@ class Profile:
     """A sampled field mu(x): PCHIP (monotone piecewise-cubic Hermite)
     interpolation of the samples, which is C^1 and adds no extremum the data do
     not have, so it cannot invent a spot above mu_s.  Every sample is handed
-    to the solver as a breakpoint: each interval is one cubic, solved on its
-    own Chebyshev element, so the eigenproblem of the interpolated field
-    converges spectrally.  (On one grid the jumps of mu'' at the samples make
-    the convergence algebraic and erratic: measured 4e-9 at n = 32 and 3e-11 at
-    n = 512 for 101 samples, not monotone, so a two-resolution estimate could
-    not be trusted.)  Hence the limit of MAX_ROWS samples: bin denser data."""
+    to the solver as an element boundary: each interval is one cubic, solved on
+    its own spectral element, so the eigenproblem of the interpolated field
+    converges spectrally.  The element count (<= MAX_ROWS - 1 intervals, more
+    where the mode needs them) is bounded by the mesh's MAX_ELEMENTS, and the
+    banded solver's cost grows linearly with it."""
 
     path: str
     x: np.ndarray

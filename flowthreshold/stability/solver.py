@@ -1,303 +1,359 @@
-"""Generic Chebyshev solver for the growth rate of a StabilityProblem and for a
-threshold along a parameter."""
+"""The growth rate of a StabilityProblem: the largest eigenvalue lambda of
+L = A^2 lap + S(mu(x)), with its eigenfunction (the ground state).
+
+Symmetric spectral elements (numerics.sem) on a mesh designed from the field
+(stability.mesh), adapted until the Legendre tails of the eigenfunction are
+small, then checked by a second solve of higher degree on the same mesh: the
+higher-degree value is returned, and its error estimate is
+
+    SAFETY * (|lambda_N - lambda_{N+8}| + cut bound + rounding)      (numerics.errormodel)
+
+A growth rate that cannot meet its tolerance raises ConvergenceError; it is
+never returned as converged.
+"""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import ConvergenceError, InputError
-from ..special import DECAY_EXPONENT as GAMMA
-from .collocation import EPS, SCHEDULE, nearly_real
-from .collocation import solve as csolve
+from ..numerics import errormodel as em
+from ..numerics.sem import DIRICHLET, NATURAL, End, Form, Mesh, lowest, nodeless
+from . import mesh as meshing
 from .problem import StabilityProblem
+
+ORDER = 16
+"""Polynomial degree per element of the growth-rate solves."""
+CHECK = 8
+"""The check solve uses degree ORDER + CHECK on the same mesh."""
+ROUNDS = 14
+"""Adaptation rounds (redesigns and element splits) before giving up."""
 
 
 @dataclass(frozen=True)
 class EigenResult:
     """Outcome of a growth-rate solve (immutable).
 
-    ``growth_rate`` is the largest eigenvalue lambda of L (in units of 1/t0);
-    ``error_estimate`` is absolute: twice the difference between the two
-    agreeing resolutions, floored at eps n^2 max|L| (round-off), plus the
-    measured change from moving a domain cut out (WKB decay exp(-22) to exp(-33)).
-    ``eigenfunction`` is the ground state on ``x`` (max |g| = 1, positive).
+    Attributes
+    ----------
+    growth_rate : float
+        lambda, the largest eigenvalue of L [1/t0]; > 0 means g = 0 is unstable (flows).
+    error_estimate : float
+        Absolute, on ``growth_rate`` (numerics.errormodel).
+    eigenvalues : tuple of float
+        ``growth_rate`` and the next eigenvalues asked for (those are the
+        eigensolver's Rayleigh quotients on the ground state's mesh, not error-controlled).
+    x, eigenfunction : ndarray
+        The ground state on the element nodes, max |g| = 1 (read-only).
+    resolution : int
+        Unknowns of the returned solve; ``order`` its degree per element, ``elements``.
+    domain_used : (float, float)
+        The meshed domain: the user's domain, with an infinite end replaced by
+        the cut beyond which the mode is below exp(-40) of its peak.
+    peak, extent : float, (float, float)
+        Where |g| is largest, and where |g| >= 1e-6.
+    gap : float
+        lambda_1 - lambda_2 (inf if not computed); ``degenerate`` when it is below
+        the tolerance (the eigenvalue is exact, the eigenfunction is not unique).
+    bound : bool
+        False when the top of the spectrum is the edge S(inf) of the continuous
+        spectrum of an infinite domain (no bound state above it).
+    converged : bool
+        True: the estimate meets the tolerance asked (otherwise the solver raises).
+    message : str
     """
 
     growth_rate: float
     error_estimate: float
     eigenvalues: tuple[float, ...]
-    x: np.ndarray
-    eigenfunction: np.ndarray
+    x: np.ndarray = field(repr=False)
+    eigenfunction: np.ndarray = field(repr=False)
     resolution: int
+    order: int
+    elements: int
     domain_used: tuple[float, float]
+    peak: float
+    extent: tuple[float, float]
+    gap: float
+    degenerate: bool
+    bound: bool
     converged: bool
     message: str
 
+    @property
+    def flows(self) -> bool:
+        return self.growth_rate > 0
+
     def to_dict(self) -> dict:
         return {
-            "growth_rate": self.growth_rate, "error_estimate": self.error_estimate,
-            "flows": self.growth_rate > 0, "eigenvalues": list(self.eigenvalues), "resolution": self.resolution,
-            "domain_used": list(self.domain_used), "converged": self.converged, "message": self.message,
+            "growth_rate": self.growth_rate, "error_estimate": self.error_estimate, "flows": self.flows,
+            "eigenvalues": list(self.eigenvalues), "resolution": self.resolution, "order": self.order,
+            "elements": self.elements, "domain_used": list(self.domain_used), "peak": self.peak,
+            "extent": list(self.extent), "gap": None if math.isinf(self.gap) else self.gap,
+            "degenerate": self.degenerate, "bound": self.bound, "converged": self.converged, "message": self.message,
         }
 
 
-class _Disc:
-    """Map and coefficients of one problem on one (possibly truncated) domain.
-
-    ``weight`` (a callable of x, or None) turns the problem into the pencil
-    A^2 lap g + S g = sigma (-weight) g of a threshold along a parameter."""
-
-    def __init__(self, p: StabilityProblem, X: float, weight: Callable | None = None, lo: float | None = None):
-        self.p = p
-        self.weight = weight
-        a = p.domain[0]
-        self.cut_left = lo is not None and lo > a  # a Dirichlet cut replaces the left end
-        self.cut_right = X < p.domain[1]
-        self.start = start = lo if self.cut_left else a
-        x0 = p.singular_point
-        if x0 is None and p.m and a > 0:
-            x0 = 0.0
-        self.x0 = x0
-        if x0 is not None:  # x = x0 + (a - x0) e^u
-            c = a - x0
-            self.u0, self.u1 = math.log((start - x0) / c), math.log((X - x0) / c)
-            self.x = lambda u: x0 + c * np.exp(u)
-            self.dx = lambda u: c * np.exp(u)
-            to_u = lambda x: math.log((x - x0) / c)  # noqa: E731
-        else:
-            self.u0, self.u1 = start, X
-            self.x = lambda u: u
-            self.dx = lambda u: np.ones_like(u)
-            to_u = float
-        self.breaks = tuple(to_u(x) for x in p.breakpoints if start < x < X)
-        self.A2 = p.material.A ** 2
-
-    def coeffs(self, u):
-        x = self.x(u)
-        J = self.dx(u)  # dx/du
-        m = self.p.m
-        with np.errstate(divide="ignore", invalid="ignore"):
-            mx = np.where(x > 0, m / np.where(x > 0, x, 1.0), 0.0) if m else np.zeros_like(x)
-        if self.x0 is not None:  # d/dx = (1/J) d/du, d2/dx2 = (1/J^2)(d2/du2 - d/du)
-            a2 = self.A2 / J**2
-            a1 = self.A2 * (-1.0 / J**2 + mx / J)
-        else:
-            a2 = np.full_like(u, self.A2)
-            a1 = self.A2 * mx
-        w = None if self.weight is None else -np.asarray(self.weight(x), float)
-        return a2, a1, self.p.source(x), w
-
-    def bc(self, bc, end):
-        if (end == 0 and self.cut_left) or (end == 1 and self.cut_right):
-            return (1.0, 0.0)  # a WKB cut: the mode has decayed by exp(-22) there
-        if bc.kind == "neumann":
-            return (0.0, 1.0)
-        if bc.kind in ("dirichlet", "decay"):
-            return (1.0, 0.0)
-        u = self.u0 if end == 0 else self.u1
-        J = float(self.dx(np.array([u]))[0])
-        return (-bc.k * J, 1.0)  # g_x = k g  <=>  g_u - k J g = 0
-
-    def solve(self, n, vectors=False):
-        return csolve(n, self.u0, self.u1, self.coeffs, self.bc(self.p.bc_left, 0), self.bc(self.p.bc_right, 1),
-                      vectors=vectors, breaks=self.breaks)
-
-    def schedule(self):
-        """Resolutions per element: fewer points each when there are many elements."""
-        k = len(self.breaks) + 1
-        if k <= 4:
-            return SCHEDULE
-        sched = tuple(n for n in (6, 8, 12, 16, 24, 32, 48, 64) if k * (n + 1) <= 1200)
-        return sched if len(sched) >= 2 else (6, 8)
+def ends(problem: StabilityProblem, p_left: float, p_right: float, cut: bool) -> tuple[End, End]:
+    """The sem ends of the growth-rate form: a(g,g) gains p(a) k_a g(a)^2 - p(b) k_b g(b)^2
+    for Robin conditions g' = k g (derivative along +x at both ends)."""
+    bl, br = problem.bc_left, problem.bc_right
+    left = DIRICHLET if bl.kind == "dirichlet" else (End(robin=p_left * bl.k) if bl.kind == "robin" else NATURAL)
+    if cut or br.kind in ("dirichlet", "decay"):
+        right = DIRICHLET
+    elif br.kind == "robin":
+        right = End(robin=-p_right * br.k)
+    else:
+        right = NATURAL
+    return left, right
 
 
-def s_infinity(p: StabilityProblem) -> float:
-    """S far out on an infinite end (the top of the continuous spectrum)."""
-    a = p.domain[0]
-    far = a + max(abs(a), p.material.A, 1.0) * 1e8
-    return float(p.source(np.array([far]))[0])
+def form(problem: StabilityProblem, mesh: Mesh, q: np.ndarray | None = None, r: np.ndarray | None = None) -> Form:
+    """The weak form on ``mesh``: p = A^2 x^m, q = -x^m S (or ``q``), r = x^m (or ``r``)."""
+    x = mesh.element_nodes()
+    rho = problem.weight(x)
+    A2 = problem.material.A ** 2
+    p = A2 * rho
+    if q is None:
+        q = -rho * problem.source(mesh.field_nodes())
+    if r is None:
+        r = rho
+    cut = problem.infinite
+    left, right = ends(problem, float(p[0, 0]), float(p[-1, -1]), cut)
+    return Form(mesh, p, q, r, left, right)
 
 
-def _initial_cut(p: StabilityProblem, level: float = 0.0, gamma: float = GAMMA) -> float:
-    """Truncation point of an infinite end: beyond the last x where S >= level
-    (on a geometric probe grid), far enough that the WKB exponent
-    int sqrt(level - S)/A dx reaches GAMMA."""
-    a = p.domain[0]
-    A = p.material.A
-    scale = max(abs(a), A, 1.0)
-    probe = a + scale * np.geomspace(1e-6, 1e8, 600)
-    S = p.source(probe)
-    if S[-1] >= 0:
-        raise InputError("the field does not decay below mu_s at infinity: no decaying ground state; "
-                         "allowed: fields with mu(x) < mu_s far out")
-    pos = np.nonzero(S >= level)[0]
-    start = probe[pos[-1]] if pos.size else a
-    # integrate outward on a geometric grid from `start`
-    grid = start + (max(start - a, 0) + scale) * (np.geomspace(1e-4, 1e7, 4000))
-    q = np.sqrt(np.maximum(level - p.source(grid), 0.0)) / A
-    expo = np.concatenate([[0.0], np.cumsum(0.5 * (q[1:] + q[:-1]) * np.diff(grid))])
-    k = np.searchsorted(expo, gamma)
-    if k >= grid.size:
-        raise ConvergenceError("could not find a truncation point for the infinite end")
-    return float(grid[k])
+def derivative(problem: StabilityProblem, frm: Form, g: np.ndarray, dmu: Callable[[np.ndarray], np.ndarray]) -> float:
+    """d lambda / d p by Hellmann-Feynman: int x^m S'(mu) (dmu/dp) g^2 / int x^m g^2."""
+    x = frm.mesh.field_nodes()
+    rho = problem.weight(frm.mesh.element_nodes())
+    ge = g[frm.idx]
+    dS = problem.dsource(x) * np.asarray(dmu(x), float)
+    return float(np.sum(frm.wq * rho * dS * ge * ge) / np.sum(frm.wq * rho * ge * ge))
 
 
-def window(p: StabilityProblem, gamma: float = GAMMA, level: float = 0.0) -> tuple[float, float]:
-    """The part of the domain the ground state lives on: an infinite end is cut
-    (``_initial_cut``); a finite end is cut where the WKB decay exponent
-    int sqrt(level - S)/A dx from the region where S >= level (or, if S stays
-    below, where it is largest) has reached ``gamma``, if the end lies beyond
-    1.5 ``gamma`` (a thin layer in a wide domain, e.g. a wide chute or a tiny
-    A).  ``level`` is 0 for thresholds, a lower estimate of lambda for a
-    strongly growing mode.  The cut is Dirichlet; its effect is measured by the
-    caller (cut at 1.5 gamma and compare)."""
-    a, b = p.domain
-    if math.isinf(b):
-        return a, _initial_cut(p, level, gamma)
-    A = p.material.A
-    span = b - a
-    g = np.geomspace(1e-12, 0.5, 1500)
-    x = np.unique(np.concatenate([a + span * g, b - span * g, np.linspace(a, b, 2001)]))
-    S = p.source(x)
-    top = float(np.max(S))
-    core = np.nonzero(S >= min(level, top))[0]
-    q = np.sqrt(np.maximum(level - S, 0.0)) / A
-    cum = np.concatenate([[0.0], np.cumsum(0.5 * (q[1:] + q[:-1]) * np.diff(x))])
-    lo, hi = a, b
-    left = cum[core[0]] - cum  # decay from the core's left edge towards a
-    if left[0] > 1.5 * gamma:
-        lo = float(x[np.nonzero(left <= gamma)[0][0]])
-    right = cum - cum[core[-1]]
-    if right[-1] > 1.5 * gamma:
-        hi = float(x[np.nonzero(right <= gamma)[0][-1]])
-    return lo, hi
+def _tolerance(rtol: float, atol: float | None, lam: float, scale: float) -> float:
+    return atol if atol is not None else rtol * max(abs(lam), scale)
 
 
-def growth_rate(p: StabilityProblem, rtol: float = 1e-10, n_eigs: int = 1, atol: float | None = None) -> EigenResult:
-    """Largest eigenvalue of L with its eigenfunction, at adaptive resolution.
+def growth_rate(problem: StabilityProblem, rtol: float = 1e-10, atol: float | None = None,
+                n_eigs: int = 1) -> EigenResult:
+    """Largest eigenvalue of L with its eigenfunction (see the module docstring).
 
-    Converged means two successive resolutions (32, 48, 64, 96, 128, 192) agree
-    to ``rtol`` relative to max(|lambda|, max |S|) (or to ``atol`` if given); for an infinite end the
-    truncation is then moved out (WKB decay exp(-22) to exp(-33)) and the
-    change is added to the error estimate; the same holds for a cut of a finite
-    domain around a thin layer (``window``).  A mode that grows fast enough to
-    be a layer narrower than the region where S > 0 is windowed again around
-    S >= 0.9 lambda.  On an infinite end, a truncated eigenvalue at or below
-    S(inf) means no bound state: lambda is then the continuum edge S(inf).  Spurious modes (not persisting between
-    resolutions) are rejected by the same comparison.
+    ``rtol`` is relative to max(|lambda|, the size of S where the mode lives);
+    ``atol`` (absolute, on lambda) replaces it when given.
+
+    >>> import numpy as np, flowthreshold as ft
+    >>> p = ft.StabilityProblem(lambda x: 0.35 * np.abs(x) / 10, (-10.0, 10.0), breakpoints=(0.0,))
+    >>> r = ft.growth_rate(p)
+    >>> round(r.growth_rate, 10), r.flows
+    (-0.023305999, False)
     """
-    a, b = p.domain
-    level = 0.0
-    lo, X = window(p)
-    for attempt in range(5):
-        try:
-            res = _adaptive_growth(p, X, rtol, n_eigs, atol, lo)
+    return solve(problem, rtol, atol, n_eigs)[0]
+
+
+def solve(problem: StabilityProblem, rtol: float = 1e-10, atol: float | None = None,
+          n_eigs: int = 1) -> tuple[EigenResult, Form | None]:
+    """(EigenResult, the form of the returned solve, None at a continuum edge) --
+    see :func:`growth_rate`."""
+    from .. import checks
+
+    rtol = checks.rtol(rtol)
+    if atol is not None:
+        atol = checks.positive("atol", atol)
+    n_eigs = checks.points("n_eigs", n_eigs, 1, 50)
+    pr = meshing.probe(problem)
+    a, b = problem.domain
+    s_far = float(pr.S[-1]) if problem.infinite else -math.inf
+    if problem.infinite and int(np.argmax(pr.S)) >= pr.x.size - max(2, pr.x.size // 100):
+        raise InputError(f"the source S(mu) of the field still rises at x = {pr.x[-1]:.3g} (S = {s_far:.6g}); allowed: "
+                         "fields whose source falls below its maximum far out (a bound ground state)")
+    lam_ref = meshing.upper_bound(problem, pr)
+    tau_g = max(math.sqrt(0.01 * rtol), 1e-8)
+    wtol = max(1e-2 * rtol, 64 * em.EPS)
+    k = max(2, n_eigs)
+    design = meshing.design(problem, pr, lam_ref, ORDER, wtol)
+    mesh = design.mesh
+    redesigned = False
+    attained = None
+    for _round in range(ROUNDS):
+        frm = form(problem, mesh)
+        eig = lowest(frm, k=k)
+        lam = -eig.value
+        near_edge = lam <= s_far + _tolerance(rtol, atol, lam, eig.scale)
+        if problem.infinite and (lam <= s_far or (redesigned and near_edge)):
+            edge, found = _continuum(problem, pr, rtol, atol, lam, design, eig.scale)
+            if edge is not None:
+                return edge, None
+            # a bound state above the edge was found further out: design for it
+            lam_ref = found
+            design = meshing.design(problem, pr, lam_ref, ORDER, wtol)
+            mesh, redesigned = design.mesh, True
+            continue
+        if not redesigned or abs(lam - lam_ref) > 0.05 * max(abs(lam_ref - float(np.min(pr.S))), 1e-300):
+            lam_ref, redesigned = lam, True
+            design = meshing.design(problem, pr, lam_ref, ORDER, wtol)
+            mesh = design.mesh
+            continue
+        bad = np.nonzero(frm.tails(eig.vector) > tau_g)[0]
+        if bad.size:
+            if mesh.elements + bad.size > meshing.MAX_ELEMENTS:
+                break
+            mesh = mesh.split(bad)
+            continue
+        result, info, fine_form = _checked(problem, eig, mesh, design, pr, rtol, atol, n_eigs)
+        if result is not None:
+            return result, fine_form
+        attained, floor = info
+        if floor:
             break
-        except ConvergenceError:
-            # a strongly growing mode is a layer much narrower than the region where
-            # S >= level: window again around S >= 0.9 lambda, lambda from the
-            # finest solve tried (the cut is checked below as always)
-            d = _Disc(p, X, lo=lo).solve(SCHEDULE[-1])
-            top = d.values[nearly_real(d.values)].real
-            if attempt == 4 or top.size == 0 or not np.max(top) > level:
-                raise
-            level = 0.9 * float(np.max(top))
-            lo, X = window(p, level=level)
-    if (lo, X) != (a, b):
-        lo2, X2 = window(p, 1.5 * GAMMA, level)
-        res2 = _reference_solve(lambda t, a_: _adaptive_growth(p, X2, t, n_eigs, a_, lo2), rtol, atol)
-        shift = abs(res2.growth_rate - res.growth_rate)
-        # the solve with the farther cut is the reference (its own cut error is
-        # ~exp(-66)): |lambda - truth| <= shift + its error, and >= our own estimate
-        res = replace(res, error_estimate=max(res.error_estimate, shift + res2.error_estimate),
-                      message=res.message + f"; truncation to {lo:.6g}:{X:.6g} changed lambda by {shift:.1e} "
-                      "when moved out to decay exp(-33)")
-    if math.isinf(b):
-        edge = s_infinity(p)
-        if res.growth_rate <= edge:  # no bound state above the continuous spectrum (-inf, S(inf)]
-            res = EigenResult(edge, 0.0, (edge,), res.x, res.eigenfunction, res.resolution, res.domain_used, True,
-                              f"no bound state: the top of the spectrum is the edge of the continuous spectrum, "
-                              f"S(inf) = {edge:.6g} (the truncated problem gave {res.growth_rate:.6g})")
-    return res
-
-
-def _reference_solve(run, rtol, atol=None):
-    """The solve with the farther cut, a decade tighter than the first (it is the
-    reference the first is measured against); at the first's tolerance if the
-    tighter one cannot be met."""
-    try:
-        return run(max(rtol / 10, 1e-13), None if atol is None else atol / 10)
-    except ConvergenceError:
-        return run(rtol, atol)
-
-
-def _adaptive_growth(p: StabilityProblem, X: float, rtol: float, n_eigs: int, atol: float | None,
-                     lo: float | None = None) -> EigenResult:
-    disc = _Disc(p, X, lo=lo)
-    probe = p.source(disc.x(np.linspace(disc.u0, disc.u1, 65)))
-    # size of the operator's terms: the source and the diffusion over the domain
-    span = X - (disc.start if disc.x0 is None else disc.x0)
-    scale = max(float(np.max(np.abs(probe))), p.material.A ** 2 / span**2, 1e-300)
-    prev = None
-    for n in disc.schedule():
-        d = disc.solve(n, vectors=True)
-        if prev is not None:
-            pn, pd = prev
-            i, j = _persistent_top(pd.values, d.values, scale)
-            if i >= 0:
-                plam, lam = float(pd.values[i].real), float(d.values[j].real)
-                floor = EPS * pn * pn * scale
-                err = max(2 * abs(lam - plam), floor)
-                # converged: within tolerance, or down to the round-off floor (the
-                # error estimate then says what was attained)
-                if err <= (atol if atol is not None else rtol * max(abs(plam), scale)) or err == floor:
-                    return _result(pd, i, plam, err, pn, disc, (disc.start, X), n_eigs, d.values, scale)
-        prev = (n, d)
-    tol = f"atol={atol:.1e}" if atol is not None else f"rtol={rtol:.1e}"
-    raise ConvergenceError(f"growth rate did not converge to {tol} by n={disc.schedule()[-1]} per element")
-
-
-DRIFT = 1e-4  # relative (to the operator scale) change beyond which a mode counts as spurious
-
-
-def _persistent_top(coarse: np.ndarray, fine: np.ndarray, scale: float) -> tuple[int, int]:
-    """Largest real eigenvalue of the coarse solve that the fine solve repeats
-    to within DRIFT * scale (eigentools' two-resolution test; a mode of the
-    discretisation, not of the operator, moves between resolutions), and the
-    index of its partner in the fine solve; (-1, -1) if none."""
-    rc, rf = nearly_real(coarse), nearly_real(fine)
-    if not rf.any():
-        return -1, -1
-    fv = fine.real.copy()
-    fv[~rf] = np.nan
-    for i in np.argsort(np.where(rc, -coarse.real, np.inf)):
-        if not rc[i]:
+        live = np.nonzero((mesh.edges[1:] > design.live[0]) & (mesh.edges[:-1] < design.live[1]))[0]
+        if mesh.elements + live.size > meshing.MAX_ELEMENTS:
             break
-        j = int(np.nanargmin(np.abs(fv - coarse[i].real)))
-        if abs(fv[j] - coarse[i].real) <= DRIFT * scale:
-            return int(i), j
-    return -1, -1
+        mesh = mesh.split(live)  # the check solve disagreed: refine where the mode lives
+    raise ConvergenceError(f"the growth rate did not reach its tolerance (rtol={rtol:.1e}) with "
+                           f"{mesh.elements} elements of degree {ORDER}"
+                           + (f"; estimated relative error {attained:.1e}" if attained else ""), attained)
 
 
-def mode(disc: _Disc, d, i: int) -> tuple[np.ndarray, np.ndarray]:
-    """Eigenvector ``i`` of the solve ``d`` on its x grid, max |g| = 1 (read-only arrays)."""
-    g = d.vectors[:, i].real
-    g = g / g[np.argmax(np.abs(g))]
-    x = disc.x(d.u)
+def _checked(problem, eig, mesh, design, pr, rtol, atol, n_eigs):
+    """Solve again at degree ORDER + CHECK on the same mesh: (the result if the
+    estimate meets the tolerance, else None; the relative error attained)."""
+    fine_form = form(problem, mesh.with_order(ORDER + CHECK))
+    fine = lowest(fine_form, k=max(2, n_eigs))
+    lam, lam_c = -fine.value, -eig.value
+    scale = fine.scale  # the size of the terms of the mode's own quotient
+    cut_bound = math.exp(-2.0 * design.cut_decay) * scale if design.cut is not None else 0.0
+    rounding = em.rounding_quotient(fine.scale, fine.unknowns, design.over_resolution(mesh))
+    err = em.estimate(abs(lam - lam_c) + cut_bound, rounding)
+    tol = _tolerance(rtol, atol, lam, scale)
+    attained = err / max(abs(lam), scale)
+    if not err <= tol:
+        # refining further cannot help once the difference is at the rounding floor
+        return None, (attained, abs(lam - lam_c) <= rounding), None
+    g = fine.vector
+    gap = fine.gap
+    degenerate = gap <= max(tol, err)
+    if not (nodeless(g) or degenerate):
+        raise ConvergenceError("the computed top eigenvector has an interior zero (not the ground state); "
+                               "the discretisation is not trustworthy for this field")
+    x = fine_form.mesh.nodes()
+    x.setflags(write=False)
+    g = g.copy()
+    g.setflags(write=False)
+    big = np.nonzero(np.abs(g) >= 1e-6)[0]
+    extent = (float(x[big[0]]), float(x[big[-1]]))
+    dom = (problem.domain[0], design.cut if design.cut is not None else problem.domain[1])
+    others = tuple(-v for v in fine.others)[: n_eigs - 1]
+    msg = f"converged: {mesh.elements} elements of degree {ORDER + CHECK}, {fine.unknowns} unknowns"
+    if design.cut is not None:
+        msg += f"; infinite end meshed to x = {design.cut:.6g}, where the mode has decayed by exp(-{design.cut_decay:.0f})"
+    if degenerate:
+        msg += f"; the next eigenvalue is within {gap:.1e}: near-degenerate, the eigenfunction is not unique"
+    return EigenResult(lam, err, (lam, *others), x, g, fine.unknowns, ORDER + CHECK, mesh.elements, dom,
+                       float(x[int(np.argmax(np.abs(g)))]), extent, gap, degenerate, True, True, msg), None, fine_form
+
+
+def _continuum(problem, pr, rtol, atol, lam, design, scale):
+    """The top of the spectrum near the edge S(inf) of an infinite domain: the
+    cut is moved out (x8 each time) until either a bound state rises above the
+    edge (returns (None, its growth rate)) or no bound state
+    with a binding above the tolerance can exist (its decay length A/sqrt(binding)
+    would fit inside the meshed domain): then the edge is the answer."""
+    s_far = float(pr.S[-1])
+    A = problem.material.A
+    a = problem.domain[0]
+    cut = design.cut if design.cut is not None else a + pr.span
+    core_end = design.core[1]
+    lam_x = lam
+    for _ in range(40):
+        tol = _tolerance(rtol, atol, s_far, scale)
+        binding = (6.0 * A / max(cut - core_end, 1e-300)) ** 2  # a bound state this weak would fit: 6 decay lengths
+        if binding <= tol:
+            break
+        cut = min(core_end + 8.0 * (cut - core_end), float(pr.x[-1]))
+        d = meshing.design(problem, pr, max(lam_x, s_far - tol), ORDER, max(1e-2 * rtol, 64 * em.EPS), cut=cut)
+        eig = lowest(form(problem, d.mesh), k=2)
+        lam_x, scale = -eig.value, eig.scale
+        if lam_x > s_far + 64 * em.EPS * scale:  # above the edge: a bound state (the truncated value is below it)
+            return None, lam_x
+        if cut >= float(pr.x[-1]):
+            break
+    err = em.estimate(binding + abs(s_far - float(np.interp(0.1 * (pr.x[-1] - a) + a, pr.x, pr.S))),
+                      em.rounding_formula(s_far))
+    x = np.array([a, cut])
+    g = np.zeros(2)
     for arr in (x, g):
         arr.setflags(write=False)
-    return x, g
+    msg = (f"no bound state: the top of the spectrum is the edge of the continuous spectrum, S(inf) = {s_far:.6g} "
+           f"(a bound state would have a binding below {binding:.1e}; the truncated problem on {a:g}:{cut:.6g} "
+           f"gave {lam_x:.6g})")
+    return EigenResult(s_far, err, (s_far,), x, g, 0, ORDER, 0, (a, cut), math.inf, (a, math.inf), math.inf,
+                       False, False, True, msg), None
 
 
-def _result(d, i, lam, err, n, disc, dom, n_eigs, fine, scale) -> EigenResult:
-    x, g = mode(disc, d, i)
-    v = d.values
-    fv = fine.real[nearly_real(fine)]
-    vals = np.sort([x.real for x in v[nearly_real(v)]
-                    if x.real <= lam and np.min(np.abs(fv - x.real)) <= DRIFT * scale])[::-1]
-    return EigenResult(lam, err, tuple(float(v) for v in vals[:n_eigs]), x, g, n, dom, True,
-                       f"converged at n={n}")
+def growth_rates(problems: list[StabilityProblem], rtol: float = 1e-8) -> list[EigenResult | Exception]:
+    """Growth rates of problems that differ only in their field's strength (a row
+    of a phase grid): one mesh, the union of the adaptive meshes of the first and
+    the last problem, serves all; each problem is solved on it at two degrees
+    (its own estimate), and a problem whose estimate misses the tolerance is
+    solved alone.  An item that cannot be computed is the exception it raised."""
+    from ..errors import FlowThresholdError
+
+    out: list[EigenResult | Exception] = [None] * len(problems)  # type: ignore[list-item]
+    ends_solved = {}
+    meshes = []
+    for i in {0, len(problems) - 1}:
+        try:
+            r, frm = solve(problems[i], rtol)
+            out[i] = r
+            ends_solved[i] = r
+            if frm is not None:
+                meshes.append(frm.mesh.edges)
+        except FlowThresholdError as exc:
+            out[i] = exc
+    if not meshes:
+        shared = None
+    else:
+        edges = np.unique(np.concatenate(meshes))
+        keep = np.concatenate([[True], np.diff(edges) > 1e-12 * (edges[-1] - edges[0])])
+        shared = Mesh(edges[keep], ORDER)
+    for i, p in enumerate(problems):
+        if out[i] is not None:
+            continue
+        try:
+            out[i] = _on_mesh(p, shared, rtol) if shared is not None else None
+            if out[i] is None:
+                out[i] = solve(p, rtol)[0]
+        except FlowThresholdError as exc:
+            out[i] = exc
+    return out
+
+
+def _on_mesh(problem: StabilityProblem, mesh: Mesh, rtol: float, over: float = 1.0) -> EigenResult | None:
+    """Growth rate on a given mesh at two degrees, or None if its estimate misses
+    rtol (or, on an infinite end, the mode has not decayed to 1e-13 of its peak
+    in the last element before the mesh's end)."""
+    c = lowest(form(problem, mesh), k=1, polish=False)
+    f = lowest(form(problem, mesh.with_order(ORDER + CHECK)), k=2, polish=False)
+    lam = -f.value
+    x = mesh.element_nodes()
+    scale = max(float(np.max(np.abs(problem.source(x)))), f.scale)
+    err = em.estimate(abs(f.value - c.value), em.rounding_quotient(f.scale, f.unknowns, over))
+    if not err <= rtol * max(abs(lam), scale) or not nodeless(f.vector):
+        return None
+    if problem.infinite and float(np.max(np.abs(f.vector[-(ORDER + CHECK) - 1:]))) > 1e-13:
+        return None
+    nodes = mesh.with_order(ORDER + CHECK).nodes()
+    g = f.vector.copy()
+    for arr in (nodes, g):
+        arr.setflags(write=False)
+    big = np.nonzero(np.abs(g) >= 1e-6)[0]
+    dom = (problem.domain[0], float(mesh.edges[-1])) if problem.infinite else problem.domain
+    return EigenResult(lam, err, (lam,), nodes, g, f.unknowns, ORDER + CHECK, mesh.elements, dom,
+                       float(nodes[int(np.argmax(np.abs(g)))]), (float(nodes[big[0]]), float(nodes[big[-1]])),
+                       f.gap, f.gap <= err, True, True, f"converged on a shared mesh: {mesh.elements} elements")

@@ -1,232 +1,401 @@
-"""Threshold along a parameter p of a family of fields mu(x; p): the p at which
-the growth rate lambda(p) crosses zero.
+"""Thresholds along a parameter p of a family of fields mu(x; p): where the
+growth rate lambda(p) crosses zero.
 
-* ``affine_threshold``: mu = f0(x) + p f1(x) with f1 >= 0 and the linear law.
-  lambda = 0 is then the generalized eigenproblem
-  (A^2 lap + f0 - mu_s) g = p (-f1) g, solved directly; lambda(p) increases
-  with p (f1 >= 0), so the threshold is its smallest positive eigenvalue once
-  lambda(0) < 0 is checked.
-* ``threshold_in``: any family, Brent root of lambda(p) = 0 in a bracket.
-* ``parameter_threshold``: picks one of the two for ``field(x, p)``.
+* ``pencil``: mu = f0 + p f1 with f1 >= 0 and a law affine in mu.  lambda = 0 is
+  then the symmetric-definite pencil
+  -A^2 lap g - (f0 - mu_s) g = p f1 g, solved for p directly on a mesh designed
+  for the mode at lambda = 0 (redesigned at the p found until it settles).
+* ``scan``: any family.  lambda is sampled across the bracket, every sign change
+  is refined by Newton's method safeguarded by its bracket, with the slope
+  d lambda/d p from Hellmann-Feynman (int S'(mu) dmu/dp g^2 / int g^2);
+  a sampled interval whose Hermite interpolant (values and slopes) rises above
+  zero between two negative ends is sampled again, so a narrow positive
+  excursion is not missed.  All roots are reported; the threshold is the first.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import checks
 from ..errors import ConvergenceError, InputError, NoThresholdError
-from ..special import DECAY_EXPONENT as GAMMA
-from .collocation import EPS, adaptive, pick
-from .problem import StabilityProblem
-from .solver import EigenResult, _Disc, _reference_solve, growth_rate, mode, window
+from ..materials import DISKS, Material
+from ..numerics import errormodel as em
+from ..numerics import roots
+from ..numerics.sem import lowest, nodeless
+from . import mesh as meshing
+from .problem import BC, StabilityProblem
+from .solver import CHECK, ORDER, derivative, form, solve
+
+SCAN_SAMPLES = 17
+HERMITE_DEPTH = 5
+
+
+@dataclass(frozen=True)
+class Family:
+    """mu(x; p), a one-parameter family of fields on one domain, with the other
+    StabilityProblem arguments.  ``excess(x, p)`` gives mu - mu_s without
+    cancellation (optional); ``affine`` = (e0, f1) declares mu - mu_s = e0 + p f1;
+    ``derivative`` gives dmu/dp(x, p) (else a central difference)."""
+
+    field: Callable[[np.ndarray, float], np.ndarray]
+    domain: tuple[float, float]
+    name: str = "p"
+    material: Material = DISKS
+    geometry: str = "cartesian"
+    bc_left: BC | str = "neumann"
+    bc_right: BC | str | None = None
+    breakpoints: tuple[float, ...] = ()
+    singular_point: float | None = None
+    affine: tuple[Callable[[np.ndarray], np.ndarray], Callable[[np.ndarray], np.ndarray]] | None = None
+    derivative: Callable[[np.ndarray, float], np.ndarray] | None = None
+    excess: Callable[[np.ndarray, float], np.ndarray] | None = None
+    origin: float = 0.0
+
+    def problem(self, p: float) -> StabilityProblem:
+        ex = None if self.excess is None else (lambda x: self.excess(x, p))  # type: ignore[misc]
+        return StabilityProblem(lambda x: self.field(x, p), self.domain, self.material, self.geometry, self.bc_left,
+                                self.bc_right, self.breakpoints, self.singular_point, ex, self.origin)
+
+    def dmu(self, p: float) -> Callable[[np.ndarray], np.ndarray]:
+        if self.derivative is not None:
+            return lambda x: self.derivative(x, p)  # type: ignore[misc]
+        if self.affine is not None:
+            return self.affine[1]
+        h = 1e-6 * max(abs(p), 1e-3)
+        return lambda x: (np.asarray(self.field(x, p + h), float) - np.asarray(self.field(x, p - h), float)) / (2 * h)
 
 
 @dataclass(frozen=True)
 class ParameterThreshold:
-    """Outcome of a threshold search along a parameter (immutable).
+    """Where the growth rate crosses zero along a parameter (immutable).
 
-    ``value`` is the parameter at lambda = 0, ``error_estimate`` its absolute
-    error; ``method`` is ``"generalized eigenproblem"`` or ``"brentq"``;
-    ``x``/``eigenfunction`` the marginal mode (max |g| = 1), ``resolution`` the
-    Chebyshev points per element, ``domain_used`` the (truncated) domain."""
+    ``threshold`` is the parameter value there (the first root in the bracket),
+    ``error_estimate`` its absolute error; ``roots`` every root found (ascending);
+    ``slope`` d lambda/d p at the threshold; ``method`` is ``pencil`` or ``scan``;
+    ``x``/``eigenfunction`` the marginal mode (max |g| = 1); ``resolution`` the
+    unknowns of the last solve; ``domain_used`` the meshed domain."""
 
     parameter: str
-    value: float
+    threshold: float
     error_estimate: float
+    roots: tuple[float, ...]
+    slope: float
     method: str
     resolution: int
-    x: np.ndarray
-    eigenfunction: np.ndarray
+    x: np.ndarray = field(repr=False)
+    eigenfunction: np.ndarray = field(repr=False)
     domain_used: tuple[float, float]
     converged: bool
     message: str
 
     def to_dict(self) -> dict:
-        return {
-            "parameter": self.parameter, "value": self.value, "error_estimate": self.error_estimate,
-            "method": self.method, "resolution": self.resolution, "domain_used": list(self.domain_used),
-            "converged": self.converged, "message": self.message,
-        }
+        return {"parameter": self.parameter, "threshold": self.threshold, "error_estimate": self.error_estimate,
+                "roots": list(self.roots), "slope": self.slope, "method": self.method, "resolution": self.resolution,
+                "domain_used": list(self.domain_used), "converged": self.converged, "message": self.message}
 
 
-def _probe(p: StabilityProblem) -> np.ndarray:
-    a, b = p.domain
-    if math.isinf(b):
-        return a + max(abs(a), p.material.A, 1.0) * np.geomspace(1e-6, 1e8, 600)
-    return np.linspace(a, b, 801)
-
-
-def affine_threshold(
-    base: StabilityProblem,
-    direction: Callable[[np.ndarray], np.ndarray],
-    rtol: float = 1e-10,
-    name: str = "p",
-    guess: float | None = None,
-) -> ParameterThreshold:
-    """Threshold p of mu = f0 + p f1 (``base.field`` = f0, ``direction`` = f1 >= 0).
-
-    For an infinite end the truncation is chosen for the field at a guess
-    p_g >= p (the cut for a larger p lies farther out) and re-chosen until that
-    holds; the change from moving the cut out (decay exp(-22) to exp(-33)) is
-    added to the error estimate.
-    """
-    if base.material.law != "linear":
-        raise InputError("the generalized eigenproblem needs the linear law; use threshold_in with a bracket")
-    x = _probe(base)
-    f1 = np.asarray(direction(x), float) * np.ones_like(x)
-    f0 = np.asarray(base.field(x), float) * np.ones_like(x)
-    if not (np.all(np.isfinite(f1)) and np.all(np.isfinite(f0))):
-        raise InputError("the field is not finite on the domain")
-    if np.any(f1 < -1e-14 * np.max(np.abs(f1))) or not np.any(f1 > 0):
-        raise InputError(f"d mu / d {name} must be >= 0 and not zero on the domain for the generalized eigenproblem; "
-                         "give a bracket to root-find instead")
-    lam0 = growth_rate(base, rtol=1e-8)
-    if lam0.growth_rate >= 0:
-        raise NoThresholdError(f"growth rate at {name}=0 is {lam0.growth_rate:.3g} >= 0: the field flows already, "
-                               f"no positive threshold in {name}")
-    mu_s = base.material.mu_s
-    pos = f1 > 0
-    p_min = float(np.min((mu_s - f0[pos]) / f1[pos]))  # below it S < 0 everywhere: lambda < 0
-    g = guess if guess is not None else 2.0 * p_min
-    for _ in range(12):
-        at_g = replace(base, field=lambda x, g=g: base.field(x) + g * direction(x))
-        lo, X = window(at_g)
-        r = _pencil(base, direction, lo, X, rtol, name)
-        cut = (lo, X) != base.domain
-        if not cut or r[0] <= g * (1 + 1e-6):
-            break
-        g = 1.05 * r[0]
-    else:
-        raise ConvergenceError(f"the truncation of the domain did not settle for {name}")
-    value, err, n, disc, d, i = r
-    msg = f"generalized eigenproblem converged at n={n}"
-    if cut:  # measure the truncation: cut at decay exp(-33) (finite) or twice as far (infinite)
-        lo2, X2 = window(at_g, 1.5 * GAMMA)
-        v2, e2 = _reference_solve(lambda t, _a: _pencil(base, direction, lo2, X2, t, name), rtol)[:2]
-        shift = abs(v2 - value)
-        err = max(err, shift + e2)  # the farther cut is the reference (its cut error ~exp(-66))
-        msg += f"; truncation to {lo:.6g}:{X:.6g} changed {name} by {shift:.1e} when moved out"
-    xs, gs = mode(disc, d, i)
-    return ParameterThreshold(name, value, err, "generalized eigenproblem", n, xs, gs,
-                              (lo, X), err <= max(rtol * abs(value), 64 * EPS * abs(value)), msg)
-
-
-def _pencil(base, direction, lo, X, rtol, name):
-    disc = _Disc(base, X, weight=direction, lo=lo)
-
-    def build(n):
-        return disc.solve(n, vectors=True)
-
-    # round-off floor: eps n^2 times the larger of the eigenvalue and the diffusion
-    # scale A^2/span^2 (M is near-singular when diffusion dominates, e.g. a narrow
-    # Neumann chute); the factor 8 covers what was measured (<= 6.4 at W/d = 1)
-    D = base.material.A ** 2 / (X - lo) ** 2
-    floor = lambda n, v: 8.0 * EPS * n * n * max(abs(v), D)  # noqa: E731
-    r = adaptive(build, "smallest_positive", rtol, schedule=disc.schedule(), what=f"threshold in {name}", floor=floor)
-    return r.value, r.error, r.n, disc, r.disc, r.index
-
-
-def affine_threshold_at(base: StabilityProblem, direction: Callable, n: int, guess: float) -> float:
-    """The pencil's threshold at one fixed resolution ``n`` (no adaptivity, no
-    error estimate): what the work-precision benchmark times.  The domain is
-    cut (``window``) for the field at ``guess`` (>= the threshold)."""
-    lo, X = window(replace(base, field=lambda x: base.field(x) + guess * direction(x)))
-    d = _Disc(base, X, weight=direction, lo=lo).solve(n, vectors=False)
-    i = pick(d.values, "smallest_positive")
-    if i < 0:
-        raise ConvergenceError(f"no positive threshold eigenvalue at n={n}")
-    return float(d.values[i].real)
-
-
-def threshold_in(
-    make: Callable[[float], StabilityProblem],
-    bracket: tuple[float, float],
-    rtol: float = 1e-10,
-    name: str = "p",
-) -> ParameterThreshold:
-    """Root of lambda(p) = 0 for a family ``make(p)`` in ``bracket`` (Brent).
-
-    The error maps the growth-rate error through the local slope
-    d lambda / d p.  Raises NoThresholdError when lambda keeps one sign over
-    the bracket.
-    """
-    from scipy.optimize import brentq
-
-    lo, hi = (float(v) for v in bracket)
-    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-        raise InputError(f"bracket {lo!r}:{hi!r} is not valid; allowed: finite lo < hi")
-    cache: dict[float, EigenResult] = {}
-    rlo, rhi = growth_rate(make(lo), rtol=rtol), growth_rate(make(hi), rtol=rtol)
-    flo, fhi = rlo.growth_rate, rhi.growth_rate
-    if flo * fhi > 0:
-        sign = "negative (no flow)" if flo < 0 else "positive (flows)"
-        raise NoThresholdError(f"growth rate is {sign} over {name} in [{lo:g}, {hi:g}]: no threshold there")
-    # lambda accuracy that gives rtol on p: through the secant slope of lambda(p)
-    # (steep for a stiff source, e.g. the Jop law near mu_2)
-    slope0 = max(abs(fhi - flo) / (hi - lo), 1e-300)
-    atol = 0.05 * rtol * max(abs(lo), abs(hi)) * slope0
-
-    def lam(v):
-        r = growth_rate(make(v), rtol=rtol, atol=atol)
-        cache[v] = r
-        return r.growth_rate
-
-    root = brentq(lambda v: flo if v == lo else (fhi if v == hi else lam(v)), lo, hi,
-                  xtol=1e-15 * max(abs(lo), abs(hi)), rtol=4 * EPS)
-    r = cache.get(root) or growth_rate(make(root), rtol=rtol, atol=atol)
-    h = 1e-6 * max(abs(root), 1e-12)
-    slope = (lam(root + h) - lam(root - h)) / (2 * h)
-    if slope == 0 or not math.isfinite(slope):
-        raise ConvergenceError(f"growth rate is flat in {name} at {root:g}; the threshold is ill-defined")
-    err = (r.error_estimate + abs(r.growth_rate)) / abs(slope) + 4 * EPS * abs(root)
-    return ParameterThreshold(name, root, err, "brentq", r.resolution, r.x, r.eigenfunction, r.domain_used,
-                              err <= max(rtol * abs(root), 64 * EPS * abs(root)),
-                              f"brentq on lambda({name}); {r.message}")
-
-
-def is_affine(field: Callable[[np.ndarray, float], np.ndarray], x: np.ndarray) -> bool:
-    """Whether p -> field(x, p) is affine (checked at p = 0, 1, 2, 3 on ``x``)."""
+def detect_affine(family: Family, x: np.ndarray):
+    """(f0, f1) when p -> mu(x; p) is affine on the samples ``x`` (checked at p = 0..3), else None."""
     try:
         with np.errstate(all="ignore"):
-            f = [np.asarray(field(x, p), float) * np.ones_like(x) for p in (0.0, 1.0, 2.0, 3.0)]
-    except (ArithmeticError, ValueError, InputError):
-        return False
+            f = [np.asarray(family.field(x, p), float) * np.ones_like(x) for p in (0.0, 1.0, 2.0, 3.0)]
+    except (ArithmeticError, ValueError):
+        return None
     if not all(np.all(np.isfinite(v)) for v in f):
-        return False
+        return None
     scale = max(float(np.max(np.abs(v))) for v in f) or 1.0
     d1, d2, d3 = f[1] - f[0], f[2] - f[1], f[3] - f[2]
-    return bool(np.max(np.abs(d2 - d1)) <= 1e-12 * scale and np.max(np.abs(d3 - d1)) <= 1e-12 * scale)
+    if np.max(np.abs(d2 - d1)) > 1e-12 * scale or np.max(np.abs(d3 - d1)) > 1e-12 * scale:
+        return None
+    fld, mu_s = family.field, family.material.mu_s
+    return (lambda y: (np.asarray(fld(y, 0.0), float) - mu_s) * np.ones_like(np.asarray(y, float)),
+            lambda y: (np.asarray(fld(y, 1.0), float) - np.asarray(fld(y, 0.0), float)) * np.ones_like(np.asarray(y, float)))
 
 
-def parameter_threshold(
-    field: Callable[[np.ndarray, float], np.ndarray],
-    domain: tuple[float, float],
-    name: str = "p",
-    bracket: tuple[float, float] | None = None,
-    rtol: float = 1e-10,
-    **problem,
-) -> ParameterThreshold:
-    """Threshold in p of the field family ``field(x, p)`` (vectorised in x).
+def parameter_threshold(family: Family, bracket: tuple[float, float] | None = None, rtol: float = 1e-10,
+                        guess: float | None = None) -> ParameterThreshold:
+    """The threshold in the family's parameter.
 
-    With the linear law and mu affine in p with d mu/dp >= 0, and no bracket
-    given, the generalized eigenproblem gives p directly; otherwise lambda(p) = 0
-    is root-found in ``bracket`` (required then).  ``problem`` holds the other
-    StabilityProblem arguments (material, geometry, bc_left, bc_right,
-    singular_point, breakpoints).
+    Without a bracket the family must be affine in p with dmu/dp >= 0 and the
+    law affine (the pencil route); with a bracket lo:hi lambda is scanned there
+    (any family).
 
     >>> import numpy as np
-    >>> r = parameter_threshold(lambda x, mu_w: mu_w + 0 * x, (0.0, 10.0), "mu_w",
-    ...                         bc_left="neumann", bc_right="dirichlet")
-    >>> round(r.value, 12) == round(0.272 + 0.81 * (np.pi / 20) ** 2, 12)
+    >>> fam = Family(lambda x, mu_w: mu_w + 0 * x, (0.0, 10.0), "mu_w", bc_right="dirichlet")
+    >>> r = parameter_threshold(fam)
+    >>> round(r.threshold, 12) == round(0.272 + 0.81 * (np.pi / 20) ** 2, 12)
     True
     """
-    base = StabilityProblem(lambda x: field(x, 0.0), domain, **problem)
+    rtol = checks.rtol(rtol)
     if bracket is None:
-        if base.material.law == "linear" and is_affine(field, _probe(base)):
-            return affine_threshold(base, lambda x: field(x, 1.0) - field(x, 0.0), rtol, name)
-        raise InputError(f"mu is not affine in {name} (or the law is not linear): give a bracket lo:hi for {name}")
-    return threshold_in(lambda v: StabilityProblem(lambda x: field(x, v), domain, **problem), bracket, rtol, name)
+        base = family.problem(0.0 if guess is None else guess)
+        aff = family.affine or detect_affine(family, meshing.probe(base).x)
+        if aff is None or not family.material.law.affine:
+            why = "the law is not affine in mu" if aff is not None else f"mu is not affine in {family.name}"
+            raise InputError(f"{why}: give a bracket lo:hi for {family.name} (root finding)")
+        return pencil_threshold(Family(**{**family.__dict__, "affine": aff}), rtol, guess)
+    lo, hi = (checks.number("bracket end", v) for v in bracket)
+    if not lo < hi:
+        raise InputError(f"bracket {checks.fmt(lo)}:{checks.fmt(hi)} is empty; allowed: lo < hi")
+    return scan_threshold(family, (lo, hi), rtol)
+
+
+def pencil_threshold(family: Family, rtol: float = 1e-10, guess: float | None = None) -> ParameterThreshold:
+    """The pencil route (module docstring).  ``guess`` is where the mesh is first
+    designed (>= the threshold is best)."""
+    e0, f1 = family.affine  # type: ignore[misc]
+    probe0 = meshing.probe(family.problem(0.0))
+    w1 = np.asarray(f1(probe0.x), float) * np.ones_like(probe0.x)
+    w0 = np.asarray(e0(probe0.x), float) * np.ones_like(probe0.x)
+    if np.any(w1 < -1e-14 * np.max(np.abs(w1))) or not np.any(w1 > 0):
+        raise InputError(f"d mu/d {family.name} must be >= 0 and not zero on the domain for the pencil route; "
+                         "give a bracket lo:hi to root-find instead")
+    pos = w1 > 0
+    p_min = float(np.min(-w0[pos] / w1[pos]))  # below it S < 0 everywhere: no flow
+    base = max(p_min, 0.0)
+    p_g = guess if guess is not None else base + max(1e-2 * abs(p_min), 1e-3)
+    tau_g = max(math.sqrt(0.01 * rtol), 1e-8)
+    last = None
+    for _ in range(10):
+        prob, pr, d = _design_near(family, p_g, base, rtol)
+        m = d.mesh
+        for _split in range(12):
+            eig = _pencil_solve(family, prob, m)
+            bad = np.nonzero(_tails(family, prob, m, eig) > tau_g)[0]
+            if bad.size == 0 or m.elements + bad.size > meshing.MAX_ELEMENTS:
+                break
+            m = m.split(bad)
+        p1 = eig.value
+        if p1 <= 0:
+            _no_threshold_at_zero(family)
+        settled = abs(p1 - p_g) <= 0.02 * abs(p1) or (last is not None and abs(p1 - last) <= 1e-3 * abs(p1))
+        last = p1
+        if settled:
+            break
+        p_g = p1
+    fine = _pencil_solve(family, prob, m.with_order(ORDER + CHECK))
+    diff = abs(fine.value - eig.value)
+    cut_bound = math.exp(-2.0 * d.cut_decay) * fine.scale if d.cut is not None else 0.0
+    err = em.estimate(diff + cut_bound, em.rounding_quotient(fine.scale, fine.unknowns, d.over_resolution(m)))
+    value = fine.value
+    if not nodeless(fine.vector) and fine.gap > err:
+        raise ConvergenceError("the marginal mode has an interior zero (not the ground state)")
+    x = m.with_order(ORDER + CHECK).nodes()
+    g = fine.vector.copy()
+    for arr in (x, g):
+        arr.setflags(write=False)
+    ok = err <= max(rtol * abs(value), 64 * em.EPS * abs(value))
+    if not ok:
+        raise ConvergenceError(f"threshold in {family.name} did not reach rtol={rtol:.1e} (estimated relative error "
+                               f"{err / abs(value):.1e} with {m.elements} elements)", err / abs(value))
+    dom = (family.domain[0], d.cut if d.cut is not None else family.domain[1])
+    msg = f"pencil converged: {m.elements} elements of degree {ORDER + CHECK}, {fine.unknowns} unknowns"
+    if d.cut is not None:
+        msg += f"; infinite end meshed to x = {d.cut:.6g} (decay exp(-{d.cut_decay:.0f}))"
+    slope = _slope_at(family, value, m.with_order(ORDER + CHECK), g)
+    return ParameterThreshold(family.name, value, err, (value,), slope, "pencil", fine.unknowns, x, g, dom, True, msg)
+
+
+def _design_near(family: Family, p_g: float, base: float, rtol: float):
+    """The mesh for the marginal mode at parameter ``p_g``; a trial value far above
+    the threshold can make the core (S >= 0) too wide to mesh (a huge domain):
+    then the trial moves towards ``base``, where S first touches 0."""
+    for _ in range(40):
+        prob = family.problem(p_g)
+        pr = meshing.probe(prob)
+        try:
+            return prob, pr, meshing.design(prob, pr, 0.0, ORDER, max(1e-2 * rtol, 64 * em.EPS))
+        except InputError:
+            if p_g - base <= 1e-12 * max(abs(base), 1e-300):
+                raise
+            p_g = base + 0.1 * (p_g - base)
+    raise ConvergenceError("could not mesh the marginal mode near the threshold")
+
+
+def _pencil_form(family: Family, prob: StabilityProblem, m):
+    e0, f1 = family.affine  # type: ignore[misc]
+    x = m.field_nodes()
+    rho = prob.weight(m.element_nodes())
+    q = -rho * np.asarray(e0(x), float) * np.ones_like(x)  # the law is affine: S = e0 + p f1
+    r = rho * np.asarray(f1(x), float) * np.ones_like(x)
+    return form(prob, m, q=q, r=r)
+
+
+def _pencil_solve(family: Family, prob: StabilityProblem, m):
+    try:
+        return lowest(_pencil_form(family, prob, m), k=2)
+    except ConvergenceError:
+        _no_threshold_at_zero(family)
+        raise
+
+
+def _tails(family, prob, m, eig):
+    return _pencil_form(family, prob, m).tails(eig.vector)
+
+
+def _no_threshold_at_zero(family: Family) -> None:
+    """Raise NoThresholdError if the family flows at p = 0 already (lambda(0) >= 0)."""
+    r = solve(family.problem(0.0), rtol=1e-8)[0]
+    if r.growth_rate >= 0:
+        raise NoThresholdError(f"the growth rate at {family.name}=0 is {r.growth_rate:.3g} >= 0: the field flows "
+                               f"already; no positive threshold in {family.name}", "flows", r.growth_rate, 0.0)
+
+
+def _slope_at(family: Family, p: float, m, g) -> float:
+    prob = family.problem(p)
+    return derivative(prob, form(prob, m), g, family.dmu(p))
+
+
+def _lam(family: Family, p: float, rtol: float, atol: float | None = None):
+    """(lambda, its error, d lambda/dp, the EigenResult) at p."""
+    prob = family.problem(p)
+    r, frm = solve(prob, rtol=rtol, atol=atol)
+    if frm is None:  # the continuum edge of an infinite domain: lambda does not depend on the bound state
+        return r.growth_rate, r.error_estimate, 0.0, r
+    return r.growth_rate, r.error_estimate, derivative(prob, frm, r.eigenfunction, family.dmu(p)), r
+
+
+def scan_threshold(family: Family, bracket: tuple[float, float], rtol: float = 1e-10,
+                   samples: int = SCAN_SAMPLES) -> ParameterThreshold:
+    """The scan route (module docstring)."""
+    lo, hi = bracket
+    logscale = lo > 0 and hi / lo > 50
+    ps = list(np.geomspace(lo, hi, samples) if logscale else np.linspace(lo, hi, samples))
+    vals: dict[float, tuple[float, float, float]] = {}
+
+    def at(p):
+        if p not in vals:
+            lam, err, slope, _ = _lam(family, p, min(1e-6, 100 * rtol))
+            vals[p] = (lam, err, slope)
+        return vals[p]
+
+    for p in ps:
+        at(p)
+    # look between negative samples for a positive excursion (cubic Hermite in p)
+    for _ in range(HERMITE_DEPTH):
+        pts = sorted(vals)
+        extra = []
+        for p0, p1 in zip(pts[:-1], pts[1:], strict=True):
+            (l0, _, s0), (l1, _, s1) = vals[p0], vals[p1]
+            if l0 < 0 and l1 < 0 and _hermite_max(p0, p1, l0, l1, s0, s1) > 0.25 * max(l0, l1):
+                extra.append(0.5 * (p0 + p1))
+        if not extra:
+            break
+        for p in extra:
+            at(p)
+    pts = sorted(vals)
+    lams = np.array([vals[p][0] for p in pts])
+    changes = roots.sign_changes(lams)
+    if changes.size == 0:
+        sign = "negative (no flow)" if lams[0] < 0 else "positive (flows)"
+        where = pts[int(np.argmax(lams))] if lams[0] < 0 else pts[int(np.argmin(lams))]
+        raise NoThresholdError(
+            f"the growth rate is {sign} at every one of {len(pts)} points of {family.name} in "
+            f"[{checks.fmt(lo)}, {checks.fmt(hi)}] (largest {lams.max():.4g} at {family.name}={where:.6g}): "
+            "no threshold there",
+            "never" if lams[0] < 0 else "flows", float(lams.max() if lams[0] < 0 else lams.min()), float(where))
+    found = []
+    for k in changes:
+        found.append(_refine(family, pts[k], pts[k + 1], vals[pts[k]][0], vals[pts[k + 1]][0], rtol))
+    first = found[0]
+    value, err, slope, res = first
+    msg = (f"scan over {len(pts)} points, {len(found)} root(s) in [{checks.fmt(lo)}, {checks.fmt(hi)}]; "
+           f"the threshold is the first; {res.message}")
+    return ParameterThreshold(family.name, value, err, tuple(f[0] for f in found), slope, "scan", res.resolution,
+                              res.x, res.eigenfunction, res.domain_used, True, msg)
+
+
+def _hermite_max(p0, p1, l0, l1, s0, s1) -> float:
+    t = np.linspace(0.0, 1.0, 33)
+    h = p1 - p0
+    h00, h10, h01, h11 = 2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t, -2 * t**3 + 3 * t**2, t**3 - t**2
+    return float(np.max(h00 * l0 + h10 * h * s0 + h01 * l1 + h11 * h * s1))
+
+
+def _refine(family: Family, lo: float, hi: float, flo: float, fhi: float, rtol: float):
+    """A root of lambda(p) in [lo, hi]: bracketed Newton on coarse growth rates,
+    then Newton steps on growth rates at the accuracy the root needs
+    (|lambda| error <= 0.1 rtol |p| |d lambda/dp|) until the step is below
+    0.01 rtol |p|.  Returns (root, error, slope, result)."""
+    scale = max(abs(lo), abs(hi))
+    coarse = min(1e-6, 100 * rtol)
+
+    def f(p):
+        lam, _, slope, _ = _lam(family, p, coarse)
+        return lam, slope
+
+    x0 = lo + (hi - lo) * flo / (flo - fhi)
+    p, _, _ = roots.newton_bracketed(f, lo, hi, flo, fhi, x0, xtol=max(0.01 * rtol, 1e-7) * scale)
+    lam, err, slope, res = _lam(family, p, rtol)
+    step = math.inf
+    for _ in range(6):
+        if slope == 0 or not math.isfinite(slope):
+            raise ConvergenceError(f"the growth rate is flat in {family.name} at {p:.6g}: the threshold is ill-defined")
+        lam, err, slope, res = _lam(family, p, rtol, atol=max(0.1 * rtol * abs(p) * abs(slope), 1e-300))
+        p_new = min(max(p - lam / slope, lo), hi)
+        step = abs(p_new - p)
+        if step <= 0.01 * rtol * abs(p):
+            break
+        p = p_new
+    p_star = p_new
+    # lambda's error through the slope, the last Newton correction (it bounds what the
+    # linearisation leaves), and the rounding of p itself
+    error = err / abs(slope) + em.estimate(step, em.rounding_formula(p_star))
+    if not error <= max(rtol * abs(p_star), 64 * em.EPS * abs(p_star)):
+        raise ConvergenceError(f"the threshold in {family.name} did not reach rtol={rtol:.1e} (estimated relative "
+                               f"error {error / abs(p_star):.1e})", error / abs(p_star))
+    return float(p_star), float(error), float(slope), res
+
+
+def monotone_threshold(family: Family, bracket: tuple[float, float], start: float,
+                       rtol: float = 1e-10) -> ParameterThreshold:
+    """The threshold of a family whose growth rate increases with p, from a
+    start: steps out from ``start`` (Newton steps, at least doubling the
+    distance) until lambda changes sign, then Newton in the bracket.  Raises
+    NoThresholdError when lambda keeps its sign up to an end of ``bracket``."""
+    lo, hi = bracket
+    p = min(max(start, lo + 1e-3 * (hi - lo)), hi)
+    lam, _, slope, _ = _lam(family, p, min(1e-6, 100 * rtol))
+    a, fa, b, fb = None, None, None, None
+    if lam < 0:
+        a, fa = p, lam
+    else:
+        b, fb = p, lam
+    step = abs(lam / slope) if slope > 0 else 0.1 * (hi - lo)
+    for _ in range(60):
+        if a is not None and b is not None:
+            break
+        if b is None:  # still no flow: go up, approaching hi geometrically (the field may be stiff there)
+            q = min(a + max(2.0 * step, 0.05 * (a - lo + 1e-12)), a + 0.5 * (hi - a))
+            if hi - q <= 1e-9 * (hi - lo):
+                q = hi
+            lq, _, sq, _ = _lam(family, q, min(1e-6, 100 * rtol))
+            if lq >= 0:
+                b, fb = q, lq
+            elif q >= hi:
+                raise NoThresholdError(f"the growth rate stays negative up to {family.name}={q:.6g} "
+                                       f"(lambda = {lq:.4g} there): no threshold in the law's range",
+                                       "never", lq, q)
+            else:
+                a, fa = q, lq
+                step = max(2.0 * step, abs(lq / sq) if sq > 0 else step)
+        else:  # flows: go down
+            q = max(b - max(2.0 * step, 0.05 * (b - lo)), lo)
+            lq, _, sq, _ = _lam(family, q, min(1e-6, 100 * rtol))
+            if lq < 0:
+                a, fa = q, lq
+            elif q <= lo:
+                raise NoThresholdError(f"the growth rate is already >= 0 at {family.name}={q:.6g}: no threshold",
+                                       "flows", lq, q)
+            else:
+                b, fb = q, lq
+                step = max(2.0 * step, abs(lq / sq) if sq > 0 else step)
+    value, err, slope, res = _refine(family, a, b, fa, fb, rtol)
+    msg = f"Newton on the growth rate from {start:.6g}; {res.message}"
+    return ParameterThreshold(family.name, value, err, (value,), slope, "newton", res.resolution, res.x,
+                              res.eigenfunction, res.domain_used, True, msg)

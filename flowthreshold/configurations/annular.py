@@ -1,0 +1,99 @@
+r"""Annular shear: inner wall of radius R, mu(r) = mu_w (R/r)^2 for r >= R.
+
+Neumann (default) or Dirichlet at the inner wall; decay as r -> infinity, or
+the same condition at an outer wall R_o (``outer_radius``, the finite DEM cell;
+generic solver).  With :math:`\tilde r = \sqrt{\mu_s}\, r/(A d)` and
+:math:`\alpha = \sqrt{\mu_w} R/(A d)` the decaying solution is
+:math:`K_{i\alpha}(\tilde r)` and the threshold is the smallest root of (thesis eq. 3.16)
+
+.. math:: K'_{i\alpha}\!\left(\sqrt{\mu_s} R/(A d)\right) = 0 \quad\text{(Neumann)},\qquad
+          K_{i\alpha}\!\left(\sqrt{\mu_s} R/(A d)\right) = 0 \quad\text{(Dirichlet)}.
+
+scipy has no K of imaginary order, so ``spectral`` solves the same ODE: in
+u = log(r/R), P = R/(A d), :math:`-g'' + \mu_s P^2 (e^{2u} - 1) g = e P^2 g`,
+e = mu_w - mu_s (see ``semi_infinite``).  The WKB decay exponent beyond the
+turning point is P (w - sqrt(mu_w) atan(w/sqrt(mu_w))), w = sqrt(mu_s e^{2u} - mu_w).
+``mpmath`` evaluates eq. 3.16 (K' = -(K_{v-1} + K_{v+1})/2).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..materials import Material
+from .base import Outer, Walls, infinite
+from .semi_infinite import SemiInfinite
+
+
+class Annular(SemiInfinite):
+    name = "annular"
+    title = "annular shear"
+    figure_36 = True
+    size_symbol = "R"
+    size_label = "inner radius R/d"
+    field_text = "mu_wall (R/r)^2 for r >= R (cylindrical; the generic problem in t = r - R)"
+    bcs = ("neumann", "dirichlet")
+    default_bc = "neumann"
+    outer = Outer("outer_radius", "outer radius R_o/d", radius=True)
+    geometry = "cylindrical"
+
+    # the generic problem is posed in t = r - R, the distance from the inner wall
+    def shape(self, x, size):
+        return (size / (size + np.asarray(x, float))) ** 2
+
+    def deficit(self, x, size):
+        t = np.asarray(x, float)
+        return t * (2.0 * size + t) / (size + t) ** 2
+
+    def domain(self, size: float, walls: Walls) -> tuple[float, float]:
+        return (0.0, infinite(walls) - size)
+
+    def origin(self, size: float) -> float:
+        return float(size)
+
+    def ends(self, walls: Walls) -> tuple[str, str]:
+        return (walls.bc, "decay" if walls.outer is None else walls.bc)
+
+    def singular_point(self, size: float) -> float | None:
+        return -float(size)
+
+    def asymptotic(self, size: float, material: Material, walls: Walls) -> float:
+        """z1 (2 mu_s)^{2/3} (R/(A d))^{-2/3}, z1 = |a'_1| (Neumann) or |a_1| (Dirichlet)."""
+        return self.airy_zero(walls) * (2.0 * material.mu_s) ** (2.0 / 3.0) * (size / material.A) ** (-2.0 / 3.0)
+
+    def coefficients(self, u, size, material):
+        P2 = (size / material.A) ** 2
+        return 1.0, material.mu_s * P2 * np.expm1(2.0 * u), P2
+
+    def airy_length(self, size, material):
+        return (2.0 * material.mu_s * (size / material.A) ** 2) ** (-1.0 / 3.0)
+
+    def decay(self, U, size, material, e):
+        P, mu_s, mu_w = size / material.A, material.mu_s, material.mu_s + e
+        w2 = mu_s * math.exp(2.0 * U) - mu_w
+        if w2 <= 0:
+            return 0.0
+        w, sq = math.sqrt(w2), math.sqrt(mu_w)
+        return P * (w - sq * math.atan(w / sq))
+
+    def charfun(self, size, material, walls):
+        """Eq. (3.16): -2 K'_{i alpha}(x) = K_{i alpha - 1}(x) + K_{i alpha + 1}(x) (Neumann) or K_{i alpha}(x)."""
+        import mpmath as mp
+
+        P = mp.mpf(size) / mp.mpf(material.A)
+        mu_s = mp.mpf(material.mu_s)
+        x = mp.sqrt(mu_s) * P
+        neu = walls.bc == "neumann"
+
+        def F(e):
+            nu = 1j * mp.sqrt(mu_s + e) * P
+            if neu:
+                return mp.re(mp.besselk(nu - 1, x) + mp.besselk(nu + 1, x))
+            return mp.re(mp.besselk(nu, x))
+
+        return F
+
+
+CONFIGURATION = Annular()

@@ -1,0 +1,242 @@
+"""What a flow configuration is: its stress-ratio field, geometry, walls, size
+symbol, routes to the threshold, and the StabilityProblem it poses.
+
+A configuration is one module defining a subclass of :class:`Configuration`
+plus one line in ``configurations/__init__.py``.  Everything else (threshold,
+critical size, loci, the command line, the generic solver route ``eigen``) works
+from the object.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import checks
+from ..errors import InputError
+from ..materials import Material
+from ..stability.problem import StabilityProblem
+from ..stability.threshold import Family
+
+METHODS = ("auto", "closed", "spectral", "mpmath", "eigen")
+"""Every method name, in one place.  ``auto`` tries a configuration's routes in order."""
+
+METHOD_HELP = {
+    "auto": "the configuration's routes in order, the first that meets the tolerance",
+    "closed": "the closed form in double precision (exact formula, or scaled Airy functions)",
+    "spectral": "symmetric spectral elements on the log-mapped closed-form ODE",
+    "mpmath": "the thesis' closed form in mpmath at 30 digits (an oracle; slow)",
+    "eigen": "the generic linear-stability solver on the configuration's mu-field",
+}
+
+WALL_CONDITIONS = ("neumann", "dirichlet")
+
+
+@dataclass(frozen=True)
+class Walls:
+    """Wall conditions on g: ``bc`` at the wall(s) (Neumann g' = 0 or Dirichlet
+    g = 0), ``surface`` at a free surface (incline only, else None), and
+    ``outer``, the far wall of a finite cell (outer radius or depth), where the
+    same condition ``bc`` holds (None: unbounded)."""
+
+    bc: str
+    surface: str | None = None
+    outer: float | None = None
+
+
+@dataclass(frozen=True)
+class Solve:
+    """Raw outcome of one threshold route: the excess mu_wall - mu_s, its error
+    estimate (absolute), the route's method name, and its resolution (unknowns
+    of a spectral solve, or mpmath digits; None for a formula)."""
+
+    excess: float
+    error: float
+    method: str
+    resolution: int | None = None
+
+
+@dataclass(frozen=True)
+class Route:
+    """One way to the threshold: ``solve(size, material, walls, rtol) -> Solve``,
+    and optionally ``many(sizes, material, walls) -> list[Solve | None]`` for a
+    whole locus at once (None where the point is left to ``solve``)."""
+
+    method: str
+    solve: Callable[[float, Material, Walls, float], Solve]
+    many: Callable[[np.ndarray, Material, Walls], list] | None = None
+
+
+@dataclass(frozen=True)
+class Outer:
+    """A finite cell's far wall: its keyword (``outer_radius``, ``depth``), label,
+    and whether it is measured from the origin (a radius, > size) or from the
+    wall (a depth, > 0)."""
+
+    name: str
+    label: str
+    radius: bool
+
+
+class Configuration:
+    """Base class of the flow configurations (see the module docstring).
+
+    Subclasses set the class attributes and implement :meth:`field`,
+    :meth:`domain`, :meth:`asymptotic` and :meth:`routes`."""
+
+    name: str = ""
+    title: str = ""
+    size_symbol: str = "L"
+    size_label: str = "size L/d"
+    wall_symbol: str = "mu_wall"
+    field_text: str = ""
+    bcs: tuple[str, ...] = WALL_CONDITIONS
+    default_bc: str = "neumann"
+    surfaces: tuple[str, ...] = ()
+    outer: Outer | None = None
+    geometry: str = "cartesian"
+    power: float = -2.0 / 3.0
+    angle: bool = False
+    """Whether the threshold is a slope tan(theta), reported also as an angle."""
+    figure_36: bool = False
+    """Whether the configuration is one of the four loci of the thesis' Fig. 3.6."""
+
+    # ---------------------------------------------------------------- physics
+    def shape(self, x: np.ndarray, size: float) -> np.ndarray:
+        """f(x) with mu(x) = mu_wall f(x), f <= 1 with equality at the wall."""
+        raise NotImplementedError
+
+    def deficit(self, x: np.ndarray, size: float) -> np.ndarray:
+        """1 - f(x), computed without cancellation near the wall (override where
+        1 - shape loses digits)."""
+        return 1.0 - self.shape(np.asarray(x, float), size)
+
+    def domain(self, size: float, walls: Walls) -> tuple[float, float]:
+        raise NotImplementedError
+
+    def ends(self, walls: Walls) -> tuple[str, str]:
+        """Conditions at the left and right ends of :meth:`domain`."""
+        raise NotImplementedError
+
+    def singular_point(self, size: float) -> float | None:
+        """A singularity of the field just outside the domain (mesh grading)."""
+        return None
+
+    def origin(self, size: float) -> float:
+        """Where the problem's x = 0 lies in the geometry's radius (see StabilityProblem)."""
+        return 0.0
+
+    def breakpoints(self, size: float, walls: Walls) -> tuple[float, ...]:
+        return ()
+
+    def asymptotic(self, size: float, material: Material, walls: Walls) -> float:
+        """The leading large-size excess (a start for root finding)."""
+        raise NotImplementedError
+
+    def no_size_effect(self, walls: Walls) -> bool:
+        """True when the threshold is mu_s at every size (a uniform field with Neumann everywhere)."""
+        return False
+
+    def routes(self, material: Material, walls: Walls) -> tuple[Route, ...]:
+        """The routes ``auto`` tries, in order, for this material and these walls."""
+        raise NotImplementedError
+
+    def methods(self) -> tuple[str, ...]:
+        """Every method this configuration has, for help texts and validation."""
+        raise NotImplementedError
+
+    # ---------------------------------------------------------------- derived
+    def walls(self, bc: str | None = None, surface: str | None = None, outer: float | None = None,
+              size: float | None = None) -> Walls:
+        """Validated wall conditions (defaults filled in)."""
+        bc = checks.choice("bc", bc if bc is not None else self.default_bc, self.bcs)
+        if surface is not None and not self.surfaces:
+            raise InputError(f"surface={surface!r}: a free-surface condition applies to incline only, not {self.name}")
+        if self.surfaces:
+            surface = checks.choice("surface", surface if surface is not None else self.surfaces[0], self.surfaces)
+        if outer is not None:
+            if self.outer is None:
+                raise InputError(f"a finite far wall applies to annular (outer_radius) and shear-gravity (depth) "
+                                 f"only, not {self.name}")
+            outer = checks.positive(self.outer.name, outer)
+            if self.outer.radius and size is not None and not outer > size:
+                raise InputError(f"{self.outer.name}={checks.fmt(outer)} is out of range; allowed: {self.outer.name} > "
+                                 f"{self.size_symbol}={checks.fmt(size)}")
+        return Walls(bc, surface, outer)
+
+    def field(self, x, mu_wall: float, size: float) -> np.ndarray:
+        return mu_wall * self.shape(np.asarray(x, float), size)
+
+    def excess_field(self, x, e: float, size: float, mu_s: float) -> np.ndarray:
+        """mu(x) - mu_s at wall excess e = mu_wall - mu_s: e f - mu_s (1 - f), no cancellation."""
+        x = np.asarray(x, float)
+        return e * self.shape(x, size) - mu_s * self.deficit(x, size)
+
+    def problem(self, mu_wall: float, size: float, material: Material, walls: Walls) -> StabilityProblem:
+        """The linear-stability problem of g = 0 at wall stress ratio ``mu_wall``."""
+        left, right = self.ends(walls)
+        e, mu_s = mu_wall - material.mu_s, material.mu_s
+        return StabilityProblem(lambda x: self.field(x, mu_wall, size), self.domain(size, walls), material,
+                                self.geometry, left, right, self.breakpoints(size, walls), self.singular_point(size),
+                                excess=lambda x: self.excess_field(x, e, size, mu_s), origin=self.origin(size))
+
+    def family(self, size: float, material: Material, walls: Walls) -> Family:
+        """The problems along the excess e = mu_wall - mu_s: mu - mu_s = e f - mu_s (1 - f),
+        affine in e (so nothing cancels at large sizes)."""
+        left, right = self.ends(walls)
+        mu_s = material.mu_s
+        f = lambda x: self.shape(np.asarray(x, float), size)  # noqa: E731
+        return Family(lambda x, e: (mu_s + e) * f(x), self.domain(size, walls), "excess", material, self.geometry,
+                      left, right, self.breakpoints(size, walls), self.singular_point(size),
+                      affine=(lambda x: -mu_s * self.deficit(np.asarray(x, float), size), f),
+                      derivative=lambda x, e: f(x), excess=lambda x, e: self.excess_field(x, e, size, mu_s),
+                      origin=self.origin(size))
+
+    def describe_walls(self, walls: Walls) -> str:
+        text = f"bc = {walls.bc}"
+        if walls.surface is not None:
+            text += f"  surface = {walls.surface}"
+        if walls.outer is not None and self.outer is not None:
+            text += f"  {self.outer.name} = {walls.outer:g}"
+        return text
+
+    def method_text(self) -> str:
+        return ", ".join(self.methods())
+
+    def __repr__(self) -> str:
+        return f"<configuration {self.name}>"
+
+
+def infinite(walls: Walls) -> float:
+    """The far end: the finite cell's, else infinity."""
+    return math.inf if walls.outer is None else walls.outer
+
+
+def eigen_solve(cfg: Configuration, size: float, material: Material, walls: Walls, rtol: float) -> Solve:
+    """The ``eigen`` route of every configuration: the generic stability solver on
+    the configuration's own mu-field.  A law affine in mu gives the pencil in the
+    excess; otherwise (Jop) lambda(e) = 0 is root-found (it increases with e),
+    started from the linear-law threshold mapped through the law."""
+    from ..stability.threshold import monotone_threshold, pencil_threshold
+
+    if cfg.no_size_effect(walls):
+        return Solve(0.0, 0.0, "eigen", None)
+    fam = cfg.family(size, material, walls)
+    e_as = cfg.asymptotic(size, material, walls)
+    if material.law.affine:
+        r = pencil_threshold(fam, rtol, guess=1.5 * e_as)
+    else:
+        from ..materials import LinearLaw
+
+        linear = Material(material.name, material.A, LinearLaw(material.mu_s, material.b))
+        E = eigen_solve(cfg, size, linear, walls, 1e-6).excess
+        top = material.law.mu_max - material.mu_s
+        r = monotone_threshold(fam, (0.0, top * (1.0 - 1e-9)), material.law.excess_for_source(E), rtol)
+    return Solve(r.threshold, r.error_estimate, "eigen", r.resolution)
+
+
+def eigen_route(cfg: Configuration) -> Route:
+    return Route("eigen", lambda size, material, walls, rtol: eigen_solve(cfg, size, material, walls, rtol))

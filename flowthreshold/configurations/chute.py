@@ -1,0 +1,193 @@
+r"""Vertical chute of width W: mu(x) = mu_w |x| / (W/2), x from the centre line.
+
+By symmetry g'(0) = 0 on the centre line; at the wall g'(W/2) = 0 (Neumann,
+default) or g(W/2) = 0 (Dirichlet).  With :math:`c = (2 A d \mu_w / W)^{2/3}`,
+:math:`s_0 = \mu_s / c` and :math:`s_1 = (\mu_s - \mu_w)/c` the threshold is the
+smallest root of (thesis eq. 3.19)
+
+.. math:: \mathrm{Ai}'(s_0)\mathrm{Bi}'(s_1) - \mathrm{Bi}'(s_0)\mathrm{Ai}'(s_1) = 0
+          \quad\text{(Neumann)},\qquad
+          \mathrm{Ai}'(s_0)\mathrm{Bi}(s_1) - \mathrm{Bi}'(s_0)\mathrm{Ai}(s_1) = 0
+          \quad\text{(Dirichlet)}.
+
+``closed``: the equation divided by Bi'(s0), with Ai'(s0)/Bi'(s0) =
+(eAi'/eBi') exp(-4/3 s0^{3/2}) from scipy's *scaled* Airy functions (set to 0
+where the exponential underflows), the unscaled ones on the oscillatory side
+s1 <= 0 (``airye`` is NaN there); the unknown is the excess e = mu_w - mu_s,
+so s1 = -e/c keeps full relative precision at large W.  The first sign change
+on a geometric grid of e (ratio 1.3, below the >= 1.7x gap to the second root)
+is refined by Brent's method.  Error: the function's rounding noise over its
+slope plus the bracket (errormodel).  Below W/(A d) ~ 0.1 the two terms cancel
+to ~10 digits and ``auto`` moves on to ``mpmath``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import ConvergenceError
+from ..materials import Material
+from ..numerics import errormodel as em
+from ..numerics import roots
+from ..numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1, mp_root
+from .base import Configuration, Route, Solve, Walls, eigen_route
+
+_RATIO = 1.3
+_MP_DIGITS = 30
+
+
+def _G(e, s, mu_s: float, neumann: bool):
+    """The characteristic function over Bi'(s0), and the size of its terms."""
+    from scipy.special import airy, airye
+
+    e = np.asarray(e, float)
+    mu_w = mu_s + e
+    c = np.cbrt((2.0 * mu_w / s) ** 2)
+    s0 = mu_s / c
+    s1 = -e / c
+    expo = (4.0 / 3.0) * s0 * np.sqrt(s0)
+    small = expo < 700.0  # beyond, Ai'(s0)/Bi'(s0) underflows to 0 (and airye itself may not be finite)
+    with np.errstate(all="ignore"):
+        _, eaip0, _, ebip0 = airye(np.where(small, s0, 1.0))
+        r0 = np.where(small, (eaip0 / ebip0) * np.exp(-np.where(small, expo, 0.0)), 0.0)
+    ai1, aip1, bi1, bip1 = airy(s1)
+    t1, t2 = (r0 * bip1, aip1) if neumann else (r0 * bi1, ai1)
+    return t1 - t2, np.abs(t1) + np.abs(t2)
+
+
+class Chute(Configuration):
+    name = "chute"
+    title = "vertical chute"
+    figure_36 = True
+    size_symbol = "W"
+    size_label = "chute width W/d"
+    field_text = "mu_wall |x|/(W/2), x from the centre line (the generic problem in y = W/2 - |x|)"
+    bcs = ("neumann", "dirichlet")
+    default_bc = "neumann"
+
+    # the generic problem is posed in y = W/2 - |x|, the distance from the wall
+    def shape(self, x, size):
+        return 1.0 - np.asarray(x, float) / (0.5 * size)
+
+    def deficit(self, x, size):
+        return np.asarray(x, float) / (0.5 * size)
+
+    def domain(self, size: float, walls: Walls) -> tuple[float, float]:
+        return (0.0, 0.5 * size)
+
+    def ends(self, walls: Walls) -> tuple[str, str]:
+        return (walls.bc, "neumann")
+
+    def asymptotic(self, size: float, material: Material, walls: Walls) -> float:
+        z1 = AIRY_AIP_ZERO1 if walls.bc == "neumann" else AIRY_AI_ZERO1
+        return z1 * (2.0 * material.A * material.mu_s / size) ** (2.0 / 3.0)
+
+    def _grid(self, size: float, material: Material, walls: Walls) -> np.ndarray:
+        """e from 1e-3 min(the large-W law, mu_s) to beyond the small-W limits
+        (Neumann: e -> mu_s; Dirichlet: e ~ (pi A/W)^2 / <f>)."""
+        e_as = self.asymptotic(size, material, walls)
+        lo = 1e-3 * min(e_as, material.mu_s)
+        hi = max(1e3 * e_as, 10.0 * (material.mu_s + (math.pi * material.A / size) ** 2))
+        return np.geomspace(lo, hi, int(math.log(hi / lo) / math.log(_RATIO)) + 2)
+
+    def closed(self, size: float, material: Material, walls: Walls, rtol: float) -> Solve:
+        s, mu_s, neu = size / material.A, material.mu_s, walls.bc == "neumann"
+        grid = self._grid(size, material, walls)
+        g, _ = _G(grid, s, mu_s, neu)
+        flips = roots.sign_changes(g)
+        if flips.size == 0 or not np.all(np.isfinite(g[: flips[0] + 2])):
+            raise ConvergenceError(f"chute: no sign change of the Airy characteristic function for W/d={size:g}")
+        a, b = float(grid[flips[0]]), float(grid[flips[0] + 1])
+        e, width = roots.brent(lambda v: float(_G(v, s, mu_s, neu)[0]), a, b, float(g[flips[0]]),
+                               float(g[flips[0] + 1]), rtol=4 * em.EPS)
+        return Solve(e, self._error(np.array([e]), np.array([width]), s, mu_s, neu)[0], "closed", None)
+
+    @staticmethod
+    def _error(e, width, s, mu_s, neu):
+        h = 1e-6 * e
+        gp, _ = _G(e + h, s, mu_s, neu)
+        gm, _ = _G(e - h, s, mu_s, neu)
+        _, terms = _G(e, s, mu_s, neu)
+        slope = np.abs((gp - gm) / (2 * h))
+        with np.errstate(all="ignore"):
+            noise = em.FUNCTION_ULPS * em.EPS * terms / slope
+        return em.SAFETY * (width + noise + em.FORMULA_ULPS * em.EPS * e)
+
+    def closed_many(self, sizes: np.ndarray, material: Material, walls: Walls) -> list:
+        """``closed`` for a whole locus, vectorised: the threshold falls with W, so
+        the root at W lies between those of the neighbouring anchor widths, chosen
+        so that they differ by less than 1.6x (below the >= 1.7x gap to the second
+        root); anchors by the scalar route, the rest by one vectorised Illinois
+        iteration.  None marks a point left to the scalar route."""
+        W = np.asarray(sizes, float)
+        out: list = [None] * W.size
+        if W.size < 8:
+            return out
+        lo, hi = float(W.min()), float(W.max())
+        anchors = list(np.geomspace(lo, hi, max(2, int(np.log(hi / lo) / np.log(1.8)) + 2)))
+        found: dict[float, float] = {}
+        while True:
+            for a in anchors:
+                if a not in found:
+                    found[a] = self.closed(a, material, walls, 0.0).excess
+            ea = np.array([found[a] for a in anchors])
+            wide = np.nonzero(ea[:-1] / ea[1:] >= 1.6)[0]
+            if wide.size == 0 or len(anchors) > 4 * W.size:
+                break
+            for k in wide[::-1]:
+                anchors.insert(k + 1, float(np.sqrt(anchors[k] * anchors[k + 1])))
+        A = np.array(anchors)
+        k = np.clip(np.searchsorted(A, W, side="right") - 1, 0, A.size - 2)
+        a, b = ea[k + 1] * (1 - 1e-12), ea[k] * (1 + 1e-12)
+        s, mu_s, neu = W / material.A, material.mu_s, walls.bc == "neumann"
+        fa, _ = _G(a, s, mu_s, neu)
+        fb, _ = _G(b, s, mu_s, neu)
+        ok = np.isfinite(fa) & np.isfinite(fb) & (np.signbit(fa) != np.signbit(fb))
+        idx = np.nonzero(ok)[0]
+        e = roots.illinois_many(lambda x, i: _G(x, s[idx][i], mu_s, neu)[0], a[idx], b[idx], fa[idx], fb[idx])
+        err = self._error(e, 4 * em.EPS * e, s[idx], mu_s, neu)
+        for j, i in enumerate(idx):
+            if np.isfinite(err[j]) and e[j] > 0:
+                out[i] = Solve(float(e[j]), float(err[j]), "closed", None)
+        return out
+
+    def charfun(self, size: float, material: Material, walls: Walls):
+        """Eq. (3.19) as an mpmath function of the excess, at the current precision."""
+        import mpmath as mp
+
+        s = mp.mpf(size) / mp.mpf(material.A)
+        mu_s = mp.mpf(material.mu_s)
+        neu = walls.bc == "neumann"
+
+        def F(e):
+            c = mp.cbrt((2 * (mu_s + e) / s) ** 2)
+            s0, s1 = mu_s / c, -e / c
+            a0p, b0p = mp.airyai(s0, 1), mp.airybi(s0, 1)
+            if neu:
+                return a0p * mp.airybi(s1, 1) - b0p * mp.airyai(s1, 1)
+            return a0p * mp.airybi(s1) - b0p * mp.airyai(s1)
+
+        return F
+
+    def mpmath(self, size: float, material: Material, walls: Walls, rtol: float, dps: int = _MP_DIGITS) -> Solve:
+        """Eq. (3.19) in mpmath at ``dps`` digits, rooted next to the double-precision root."""
+        try:
+            start = self.closed(size, material, walls, 1e-6)
+            e0, err0 = start.excess, start.error
+        except ConvergenceError:
+            e0, err0 = self.asymptotic(size, material, walls), 0.5 * self.asymptotic(size, material, walls)
+        e, width = mp_root(lambda: self.charfun(size, material, walls), e0, err0, dps)
+        return Solve(e, em.estimate(width, em.rounding_mpmath(e, dps)), "mpmath", dps)
+
+    def routes(self, material: Material, walls: Walls) -> tuple[Route, ...]:
+        if not material.law.affine:
+            return (eigen_route(self),)
+        return (Route("closed", self.closed, self.closed_many), Route("mpmath", self.mpmath), eigen_route(self))
+
+    def methods(self) -> tuple[str, ...]:
+        return ("closed", "mpmath", "eigen")
+
+
+CONFIGURATION = Chute()

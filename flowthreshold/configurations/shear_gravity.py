@@ -1,0 +1,95 @@
+r"""Planar shear with gravity: moving wall at z = 0, mu(z) = mu_w/(1 + z/l) for
+z >= 0, l = P_wall/(phi rho_s G) the loading length; unbounded below, or the
+same wall condition at a bottom wall at ``depth`` (the finite DEM cell; generic solver).
+
+With :math:`\tilde z = 2\sqrt{\mu_s}(z + l)/(A d)`, :math:`\alpha = \mu_w l/(2\sqrt{\mu_s} A d)`
+and :math:`z_0 = 2\sqrt{\mu_s} l/(A d)` the decaying solution is Whittaker's
+:math:`W_{\alpha,1/2}(\tilde z)` and the threshold is the smallest root of (thesis eq. 3.12)
+
+.. math:: (z_0/2 - \alpha) W_{\alpha,1/2}(z_0) - W_{\alpha+1,1/2}(z_0) = 0 \quad\text{(Neumann)},\qquad
+          W_{\alpha,1/2}(z_0) = 0 \quad\text{(Dirichlet)}.
+
+scipy's ``hyperu`` is NaN from l/d ~ 42, so ``spectral`` solves the ODE in
+u = log(1 + z/l), L = l/(A d), in self-adjoint form
+:math:`-(e^{-u} g')' + L^2 \mu_s (e^u - 1) g = e L^2 g` (see ``semi_infinite``).
+The WKB decay exponent in Z = (z + l)/A is (b/sqrt a)(sinh t cosh t - t) with
+Z = (b/a) cosh^2 t, a = mu_s, b = mu_w L.  ``mpmath`` evaluates eq. 3.12 with ``whitw``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..materials import Material
+from .base import Outer, Walls, infinite
+from .semi_infinite import SemiInfinite
+
+
+class ShearGravity(SemiInfinite):
+    name = "shear-gravity"
+    title = "planar shear with gravity"
+    figure_36 = True
+    size_symbol = "l"
+    size_label = "loading length l/d"
+    field_text = "mu_wall/(1 + z/l) for z >= 0 (z from the moving wall)"
+    bcs = ("neumann", "dirichlet")
+    default_bc = "neumann"
+    outer = Outer("depth", "layer depth/d", radius=False)
+
+    def shape(self, x, size):
+        return 1.0 / (1.0 + np.asarray(x, float) / size)
+
+    def deficit(self, x, size):
+        z = np.asarray(x, float) / size
+        return z / (1.0 + z)
+
+    def domain(self, size: float, walls: Walls) -> tuple[float, float]:
+        return (0.0, infinite(walls))
+
+    def ends(self, walls: Walls) -> tuple[str, str]:
+        return (walls.bc, "decay" if walls.outer is None else walls.bc)
+
+    def singular_point(self, size: float) -> float | None:
+        return -float(size)
+
+    def asymptotic(self, size: float, material: Material, walls: Walls) -> float:
+        """z1 (mu_s A d/l)^{2/3}, z1 = |a'_1| (Neumann) or |a_1| (Dirichlet)."""
+        return self.airy_zero(walls) * (material.mu_s * material.A / size) ** (2.0 / 3.0)
+
+    def coefficients(self, u, size, material):
+        L2 = (size / material.A) ** 2
+        return np.exp(-u), material.mu_s * L2 * np.expm1(u), L2
+
+    def airy_length(self, size, material):
+        return (material.mu_s * (size / material.A) ** 2) ** (-1.0 / 3.0)
+
+    def decay(self, U, size, material, e):
+        L = size / material.A
+        a, b = material.mu_s, (material.mu_s + e) * L
+        c2 = a * L * math.exp(U) / b
+        if c2 <= 1:
+            return 0.0
+        t = math.acosh(math.sqrt(c2))
+        return (b / math.sqrt(a)) * (math.sinh(t) * math.cosh(t) - t)
+
+    def charfun(self, size, material, walls):
+        """Eq. (3.12) with mpmath's whitw."""
+        import mpmath as mp
+
+        L = mp.mpf(size) / mp.mpf(material.A)
+        mu_s = mp.mpf(material.mu_s)
+        z0 = 2 * mp.sqrt(mu_s) * L
+        neu = walls.bc == "neumann"
+
+        def F(e):
+            k = (mu_s + e) * L / (2 * mp.sqrt(mu_s))
+            if neu:
+                return (z0 / 2 - k) * mp.whitw(k, 0.5, z0) - mp.whitw(k + 1, 0.5, z0)
+            return mp.whitw(k, 0.5, z0)
+
+        return F
+
+
+CONFIGURATION = ShearGravity()

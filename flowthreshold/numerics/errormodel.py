@@ -1,0 +1,98 @@
+"""The error model: how every error estimate flowthreshold reports is made.
+
+One rule for every route.  A raw estimate is the sum of the parts a route can
+name:
+
+* ``truncation`` -- what the discretisation or the iteration leaves: the
+  difference between two resolutions (the finer value is returned, so the
+  difference over-estimates its error by the convergence factor), a root
+  bracket, the tail of a series, or a proven domain-cut bound;
+* ``rounding`` -- the floor set by double precision, from :func:`rounding`;
+
+and the reported estimate is ``SAFETY * (truncation + rounding)``.
+
+SAFETY = 4.  The parts above bound the actual error on every reference point
+measured (tests/data/thresholds.csv, tests/data/extreme.csv, the generic-solver
+cases in tests/): the largest ratio actual/raw found was 0.3 (README,
+"Accuracy"), so 4 leaves a margin of at least 3 on every point -- the margin the
+estimate promises -- with room for rounding that differs between machines,
+BLAS builds and thread counts.  The test suite asserts actual <= estimate / 3
+at every reference point.
+"""
+
+from __future__ import annotations
+
+import math
+
+EPS = 2.220446049250313e-16
+"""Double-precision unit roundoff (2^-52)."""
+
+SAFETY = 4.0
+"""Factor between the raw estimate and the reported one (see the module docstring)."""
+
+MARGIN = 3.0
+"""The margin promised: actual error <= estimate / MARGIN at every reference point."""
+
+# Rounding floors, each measured on the reference tables (the README's accuracy
+# section lists the measured maxima of actual/raw for each).
+FORMULA_ULPS = 4.0
+"""An explicit formula of a few operations: 4 ulp of the value."""
+
+FUNCTION_ULPS = 10.0
+"""A characteristic function built from special functions (scipy's Airy functions
+are good to a few ulp; 10 ulp of the size of its terms covers two products and a
+difference)."""
+
+QUOTIENT_ULPS = 4.0
+"""A Rayleigh quotient summed from n quadrature terms: QUOTIENT_ULPS * eps * sqrt(n)
+times the sum of the absolute terms (rounding of a sum of n terms grows like
+sqrt(n) for random-sign errors; measured <= 1.2 eps sqrt(n) on the tables)."""
+
+GRADING_EXPONENT = 1.5
+"""Elements far smaller than the mode's own length (a mesh graded into a field
+singularity) lose accuracy in the factorisations: the floor grows like
+(l/h)^1.5 * eps * 1e-8 (measured on a uniform-field test with a Neumann end:
+3e-15 at l/h = 7e6, 3.7e-12 at 7e8, 1.6e-9 at 7e10), so the solver does not
+grade below h = 1e-7 l."""
+
+
+def rounding_formula(value: float, ulps: float = FORMULA_ULPS) -> float:
+    """Rounding of an explicit formula: ``ulps`` units of the last place."""
+    return ulps * EPS * abs(value)
+
+
+def rounding_quotient(scale: float, n: int, grading: float = 1.0) -> float:
+    """Rounding of a Rayleigh quotient over ``n`` degrees of freedom whose terms
+    have absolute size ``scale`` (sum of the absolute values over the norm), on a
+    mesh whose smallest element is 1/``grading`` of the mode's local length."""
+    g = max(grading, 1.0)
+    extra = EPS * g**GRADING_EXPONENT * 1e-8 if g > 1e5 else 0.0  # negligible below L/h = 1e5 (measured)
+    return QUOTIENT_ULPS * EPS * math.sqrt(max(n, 1)) * abs(scale) + extra * abs(scale)
+
+
+def rounding_function(terms: float, ulps: float = FUNCTION_ULPS) -> float:
+    """Rounding noise of a function value whose terms have absolute size ``terms``."""
+    return ulps * EPS * abs(terms)
+
+
+def rounding_root(noise: float, slope: float) -> float:
+    """Rounding of a root: the function's rounding noise over its slope."""
+    if slope == 0 or not math.isfinite(slope):
+        return math.inf
+    return abs(noise / slope)
+
+
+def rounding_mpmath(value: float, dps: int) -> float:
+    """An mpmath evaluation at ``dps`` digits, rooted to 10^(4-dps), then rounded to double."""
+    return (10.0 ** (4 - dps) + 2 * EPS) * abs(value)
+
+
+def estimate(truncation: float = 0.0, rounding: float = 0.0) -> float:
+    """The reported error estimate: SAFETY * (truncation + rounding)."""
+    total = abs(truncation) + abs(rounding)
+    return SAFETY * total if math.isfinite(total) else math.inf
+
+
+def meets(error: float, value: float, rtol: float, atol: float = 0.0) -> bool:
+    """Whether an estimate meets a relative tolerance on ``value`` (or ``atol``)."""
+    return math.isfinite(error) and error <= max(rtol * abs(value), atol)

@@ -1,0 +1,499 @@
+r"""Symmetric spectral elements for one-dimensional Sturm-Liouville forms.
+
+Every eigenproblem flowthreshold solves is of the form
+
+.. math:: a(g, v) = \int p\, g' v' + \int q\, g v + c_L g(a) v(a) + c_R g(b) v(b)
+          = \mu \int r\, g v,
+
+(p > 0, r >= 0), discretised on a mesh of elements with Lagrange polynomials
+of degree N at the Legendre-Gauss-Lobatto (LGL) points of each element and LGL
+quadrature (so the weight matrix is diagonal).  Elements share their end nodes
+(g continuous; g' continuous in the weak sense), a Dirichlet end removes its
+node, a Robin end adds c g^2.  The matrices are symmetric, so the eigensolvers
+are ``eigh`` (dense) or banded Cholesky with block inverse iteration (many
+elements: cost linear in the number of elements).
+
+The eigenvalue returned is not the eigensolver's: it is the Rayleigh quotient
+of the eigenvector, summed element by element from quadrature terms
+(:meth:`Form.quotient`).  The quotient is stationary at the eigenvector, so
+its error is the square of the vector's, and its terms are sums of squares, so
+rounding stays at a few eps of their size, while the eigensolver's own
+eigenvalue carries eps times the matrix norm (~1e-13 relative measured on the
+annular pencil, against ~1e-15 for the quotient).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from ..errors import ConvergenceError
+from .errormodel import EPS
+
+DENSE_MAX = 160
+"""Above this many unknowns the banded solver is used (dense eigh is O(n^3))."""
+
+
+@dataclass(frozen=True)
+class Rule:
+    """LGL points ``x`` on [-1, 1], weights ``w``, differentiation matrix ``D``
+    and ``to_legendre`` (nodal values -> Legendre coefficients)."""
+
+    N: int
+    x: np.ndarray
+    w: np.ndarray
+    D: np.ndarray
+    to_legendre: np.ndarray
+
+
+def _legendre(N: int, x: np.ndarray) -> np.ndarray:
+    P = np.empty((N + 1, x.size))
+    P[0] = 1.0
+    if N >= 1:
+        P[1] = x
+    for k in range(2, N + 1):
+        P[k] = ((2 * k - 1) * x * P[k - 1] - (k - 1) * P[k - 2]) / k
+    return P
+
+
+@lru_cache(maxsize=64)
+def rule(N: int) -> Rule:
+    """The degree-N LGL rule (Newton on (1 - x^2) P_N'(x) from Chebyshev points;
+    Kopriva, Implementing Spectral Methods, alg. 25), symmetrised exactly."""
+    if N < 1:
+        raise ValueError("LGL rule needs N >= 1")
+    x = -np.cos(np.pi * np.arange(N + 1) / N)
+    for _ in range(100):
+        P = _legendre(N, x)
+        dx = (x * P[N] - P[N - 1]) / ((N + 1) * P[N])
+        dx[0] = dx[-1] = 0.0
+        x = x - dx
+        if np.max(np.abs(dx)) <= 1e-16:
+            break
+    x = 0.5 * (x - x[::-1])
+    x[0], x[-1] = -1.0, 1.0
+    P = _legendre(N, x)
+    LN = P[N]
+    w = 2.0 / (N * (N + 1) * LN**2)
+    dif = x[:, None] - x[None, :]
+    np.fill_diagonal(dif, 1.0)
+    D = (LN[:, None] / LN[None, :]) / dif
+    np.fill_diagonal(D, 0.0)
+    np.fill_diagonal(D, -D.sum(axis=1))  # exact zero row sums: constants differentiate to 0
+    to_leg = np.linalg.inv(P.T)
+    for a in (x, w, D, to_leg):
+        a.setflags(write=False)
+    return Rule(N, x, w, D, to_leg)
+
+
+@dataclass(frozen=True)
+class Mesh:
+    """Element edges (ascending, finite) and the polynomial degree per element."""
+
+    edges: np.ndarray
+    order: int
+
+    def __post_init__(self) -> None:
+        e = np.asarray(self.edges, float)
+        if e.ndim != 1 or e.size < 2 or not np.all(np.diff(e) > 0) or not np.all(np.isfinite(e)):
+            raise ValueError("mesh edges must be finite and strictly increasing")
+        e = e.copy()
+        e.setflags(write=False)
+        object.__setattr__(self, "edges", e)
+
+    @property
+    def elements(self) -> int:
+        return self.edges.size - 1
+
+    @property
+    def size(self) -> int:
+        """Number of nodes (unknowns before boundary conditions)."""
+        return self.elements * self.order + 1
+
+    @property
+    def half(self) -> np.ndarray:
+        return 0.5 * np.diff(self.edges)
+
+    def element_nodes(self) -> np.ndarray:
+        """(E, N+1) physical coordinates of every element's LGL points."""
+        r = rule(self.order)
+        return self.edges[:-1, None] + self.half[:, None] * (r.x[None, :] + 1.0)
+
+    def field_nodes(self) -> np.ndarray:
+        """:meth:`element_nodes` with the two end nodes of each element moved into it
+        by 1e-13 of its width, where a field is evaluated: at a breakpoint each
+        element then sees its own side of a jump (the move changes a smooth field's
+        quadrature by ~1e-13 of its variation across the element)."""
+        x = self.element_nodes()
+        d = 1e-13 * (2.0 * self.half)
+        x[:, 0] += d
+        x[:, -1] -= d
+        return x
+
+    def index(self) -> np.ndarray:
+        """(E, N+1) global node numbers."""
+        return np.arange(self.elements)[:, None] * self.order + np.arange(self.order + 1)[None, :]
+
+    def nodes(self) -> np.ndarray:
+        """All node coordinates, ascending (shared end nodes once)."""
+        out = np.empty(self.size)
+        out[self.index()] = self.element_nodes()
+        return out
+
+    def grading(self) -> float:
+        """Domain length over the smallest element."""
+        return float((self.edges[-1] - self.edges[0]) / np.min(np.diff(self.edges)))
+
+    def with_order(self, order: int) -> Mesh:
+        return Mesh(self.edges, order)
+
+    def split(self, which) -> Mesh:
+        """Bisect the elements whose indices are in ``which``."""
+        which = np.asarray(sorted(set(int(i) for i in which)), int)
+        if which.size == 0:
+            return self
+        mids = 0.5 * (self.edges[which] + self.edges[which + 1])
+        return Mesh(np.sort(np.concatenate([self.edges, mids])), self.order)
+
+
+@dataclass(frozen=True)
+class End:
+    """One end of a form: ``dirichlet`` removes the node; otherwise ``robin``
+    is the coefficient c of the boundary term c g(end)^2 (0: natural/Neumann)."""
+
+    dirichlet: bool = False
+    robin: float = 0.0
+
+
+NATURAL = End()
+DIRICHLET = End(dirichlet=True)
+
+
+class Form:
+    """The discrete form a(g, g), m(g, g) of the module docstring on a mesh.
+
+    ``p``, ``q``, ``r`` are arrays on :meth:`Mesh.element_nodes` (E, N+1) or
+    scalars."""
+
+    def __init__(self, mesh: Mesh, p, q, r, left: End = NATURAL, right: End = NATURAL):
+        R = rule(mesh.order)
+        E, N = mesh.elements, mesh.order
+        shape = (E, N + 1)
+        self.mesh = mesh
+        self.p = np.broadcast_to(np.asarray(p, float), shape)
+        self.q = np.broadcast_to(np.asarray(q, float), shape)
+        self.r = np.broadcast_to(np.asarray(r, float), shape)
+        for name, arr in (("p", self.p), ("q", self.q), ("r", self.r)):
+            if not np.all(np.isfinite(arr)):
+                raise ConvergenceError(f"a coefficient ({name}) of the discretised problem is not finite")
+        h = mesh.half
+        self.h = h
+        self.idx = mesh.index()
+        n = mesh.size
+        wq = R.w[None, :] * h[:, None]  # quadrature weights, physical
+        self.wq = wq
+        # element stiffness blocks: (2/h) D^T diag(w p) D  (D on [-1, 1], so d/dx = D / h)
+        self.Ke = np.einsum("ji,ej,jk->eik", R.D, R.w[None, :] * self.p / h[:, None], R.D)
+        self.qd = np.bincount(self.idx.ravel(), weights=(wq * self.q).ravel(), minlength=n)
+        self.qabs = np.bincount(self.idx.ravel(), weights=np.abs(wq * self.q).ravel(), minlength=n)
+        self.rd = np.bincount(self.idx.ravel(), weights=(wq * self.r).ravel(), minlength=n)
+        self.bd = np.zeros(n)
+        self.bd[0] += left.robin
+        self.bd[-1] += right.robin
+        free = np.ones(n, bool)
+        free[0] = not left.dirichlet
+        free[-1] = not right.dirichlet
+        self.free = np.nonzero(free)[0]
+        self.left, self.right = left, right
+        self.rule = R
+
+    # ---------------------------------------------------------------- matrices
+    @property
+    def unknowns(self) -> int:
+        return int(self.free.size)
+
+    def dense(self, shift: float = 0.0, weight_shift: np.ndarray | None = None) -> np.ndarray:
+        """a - shift m (plus diag(weight_shift) if given) on the free nodes."""
+        n = self.mesh.size
+        N = self.mesh.order
+        A = np.zeros((n, n))
+        for e in range(self.mesh.elements):
+            s = slice(e * N, e * N + N + 1)
+            A[s, s] += self.Ke[e]
+        d = self.qd + self.bd - shift * self.rd
+        if weight_shift is not None:
+            d = d + weight_shift
+        A[np.diag_indices(n)] += d
+        f = self.free
+        return A[np.ix_(f, f)] if f.size < n else A
+
+    def banded(self, shift: float = 0.0, weight_shift: np.ndarray | None = None) -> np.ndarray:
+        """a - shift m in LAPACK lower banded storage (N + 1, n_free): ab[i - j, j] = A[i, j]."""
+        n = self.mesh.size
+        N = self.mesh.order
+        ab = np.zeros((N + 1, n))
+        for d in range(N + 1):  # diagonal d below the main one
+            i = np.arange(N + 1 - d)
+            vals = self.Ke[:, i + d, i]  # (E, N+1-d): A[e*N + i + d, e*N + i]
+            cols = self.idx[:, : N + 1 - d]
+            np.add.at(ab[d], cols.ravel(), vals.ravel())
+        diag = self.qd + self.bd - shift * self.rd
+        if weight_shift is not None:
+            diag = diag + weight_shift
+        ab[0] += diag
+        f = self.free
+        if f.size == n:
+            return ab
+        # removing an end node only drops a leading/trailing row and column
+        start = 1 if self.left.dirichlet else 0
+        stop = n - 1 if self.right.dirichlet else n
+        out = ab[:, start:stop].copy()
+        m = out.shape[1]
+        for d in range(1, N + 1):  # entries that point past the last kept row
+            out[d, max(m - d, 0):] = 0.0
+        return out
+
+    def mass(self) -> np.ndarray:
+        return self.rd[self.free]
+
+    def full(self, g_free: np.ndarray) -> np.ndarray:
+        g = np.zeros(self.mesh.size if g_free.ndim == 1 else (self.mesh.size, g_free.shape[1]))
+        g[self.free] = g_free
+        return g
+
+    # ---------------------------------------------------------------- quotients
+    def parts(self, g: np.ndarray) -> tuple[float, float, float, float, float]:
+        """(kinetic, potential, boundary, weight, |potential|) of the full nodal vector g."""
+        ge = g[self.idx]
+        dg = (ge @ self.rule.D.T) / self.h[:, None]
+        kin = float(np.sum(self.wq * self.p * dg * dg))
+        g2 = g * g
+        return kin, float(self.qd @ g2), float(self.bd @ g2), float(self.rd @ g2), float(self.qabs @ g2)
+
+    def quotient(self, g: np.ndarray) -> tuple[float, float]:
+        """Rayleigh quotient a(g, g)/m(g, g) and the size of its terms
+        (|kinetic| + |potential| + |boundary|)/m, the scale of its rounding."""
+        kin, pot, bnd, wt, pabs = self.parts(g)
+        if not wt > 0:
+            raise ConvergenceError("the eigenvector has no weight (degenerate discretisation)")
+        return (kin + pot + bnd) / wt, (kin + pabs + abs(bnd)) / wt
+
+    def tails(self, g: np.ndarray) -> np.ndarray:
+        """Per element, the size of the two highest Legendre coefficients of g
+        relative to max |g| (the resolution of g in that element)."""
+        c = g[self.idx] @ self.rule.to_legendre.T
+        top = float(np.max(np.abs(g))) or 1.0
+        return np.max(np.abs(c[:, -2:]), axis=1) / top
+
+
+@dataclass(frozen=True)
+class Eigen:
+    """The lowest eigenpair of a form: ``value`` (the Rayleigh quotient),
+    ``scale`` (the size of its terms), ``vector`` (full nodal values, max |g| = 1,
+    sign so that its largest entry is positive), ``others`` (the next
+    eigenvalues, from the eigensolver: accurate enough for a gap), ``unknowns``."""
+
+    value: float
+    scale: float
+    vector: np.ndarray
+    others: tuple[float, ...]
+    unknowns: int
+
+    @property
+    def gap(self) -> float:
+        return (self.others[0] - self.value) if self.others else math.inf
+
+
+def _normalise(g: np.ndarray) -> np.ndarray:
+    k = int(np.argmax(np.abs(g)))
+    return g / g[k]
+
+
+def _lower_bound(form: Form) -> tuple[float, float]:
+    """A first shift below the lowest eigenvalue and the problem's eigenvalue
+    scale: the smallest ratio of (potential + boundary) to weight on the nodes
+    (the lowest eigenvalue is above it when no Robin term pumps: the kinetic part
+    is >= 0), less half the distance to the Rayleigh quotient of a constant
+    vector (an upper bound).  The margin is relative to the problem's own
+    eigenvalues: an absolute margin would squeeze tiny eigenvalues together in
+    the shifted pencil and cost the eigenvector its accuracy.  A failed Cholesky
+    below widens it."""
+    f = form.free
+    num = (form.qd + form.bd)[f]
+    den = form.rd[f]
+    ok = den > 0
+    ratio = num[ok] / den[ok]
+    lo = float(np.min(ratio)) if ratio.size else 0.0
+    up, _ = form.quotient(form.full(np.ones(f.size)))
+    margin = 0.5 * max(up - lo, abs(lo) * 1e-3, 1e-300)
+    return lo - margin, margin
+
+
+def lowest(form: Form, k: int = 2, polish: bool = True) -> Eigen:
+    """The lowest eigenvalue of a(g,v) = mu m(g,v), with its eigenvector and the
+    next ``k - 1`` eigenvalues (fewer when there are fewer unknowns)."""
+    n = form.unknowns
+    if n < 1:
+        raise ConvergenceError("the discretised problem has no unknowns")
+    k = max(1, min(k, n))
+    if n <= DENSE_MAX:
+        return _lowest_dense(form, k, polish)
+    return _lowest_banded(form, k)
+
+
+def _lowest_dense(form: Form, k: int, polish: bool) -> Eigen:
+    import scipy.linalg as sla
+
+    n = form.unknowns
+    M = form.mass()
+    s0, margin = _lower_bound(form)
+    for _ in range(80):
+        B = form.dense(s0)
+        try:
+            vals, vecs = sla.eigh(np.diag(M), B, subset_by_index=[n - k, n - 1], check_finite=False)
+            break
+        except np.linalg.LinAlgError:  # s0 was not below the lowest eigenvalue
+            margin *= 4.0
+            s0 -= margin
+    else:
+        raise ConvergenceError("could not bracket the lowest eigenvalue (no shift below it was found)")
+    nu = vals[::-1]  # largest first: nu = 1/(mu - s0)
+    if not nu[0] > 0:
+        raise ConvergenceError("the discretised eigenproblem has no finite lowest eigenvalue")
+    mus = s0 + 1.0 / nu
+    g = form.full(vecs[:, -1])
+    value, scale = form.quotient(g)
+    if polish:
+        g, value, scale = _polish(form, g, value, float(mus[0]), scale)
+    others = tuple(float(m) for m in mus[1:]) if nu.size > 1 else ()
+    return Eigen(value, scale, _normalise(g), tuple(max(o, value) for o in others), n)
+
+
+def _polish(form: Form, g: np.ndarray, value: float, mu0: float, scale: float, steps: int = 2):
+    """Inverse iteration with a shift just below the lowest eigenvalue (its
+    Cholesky succeeds only there), from the eigensolver's vector: removes what
+    that vector's rounding left (graded meshes)."""
+    import scipy.linalg as sla
+
+    M = form.mass()
+    f = form.free
+    delta = max(4.0 * abs(value - mu0), 64 * EPS * scale)
+    for _ in range(steps):
+        try:
+            c = sla.cho_factor(form.dense(value - delta), lower=True, check_finite=False)
+        except np.linalg.LinAlgError:
+            delta *= 8.0
+            continue
+        y = sla.cho_solve(c, M * g[f], check_finite=False)
+        h = form.full(y / math.sqrt(float(y @ (M * y))))
+        v, sc = form.quotient(h)
+        if not v <= value + 8 * EPS * scale:  # not an improvement: keep what we had
+            break
+        g, value, scale = h, v, sc
+    return g, value, scale
+
+
+def _lowest_banded(form: Form, k: int, block: int = 3, maxit: int = 500) -> Eigen:
+    """Banded Cholesky factors as an oracle and as a solver.  The Cholesky of
+    a - s m succeeds exactly when s lies below the lowest eigenvalue, so
+    bisection brackets it (to 1e-4 of its scale); block inverse iteration with
+    Rayleigh-Ritz from the shift just below then converges at the rate
+    (mu_1 - s)/(mu_2 - s)."""
+    import scipy.linalg as sla
+
+    n = form.unknowns
+    M = form.mass()
+    f = form.free
+    m = min(max(block, k), n)
+
+    def chol(shift):
+        try:
+            return sla.cholesky_banded(form.banded(shift), lower=True, check_finite=False)
+        except np.linalg.LinAlgError:
+            return None
+
+    lo, margin = _lower_bound(form)
+    c_lo = chol(lo)
+    for _ in range(80):
+        if c_lo is not None:
+            break
+        margin *= 4.0
+        lo -= margin
+        c_lo = chol(lo)
+    if c_lo is None:
+        raise ConvergenceError("could not bracket the lowest eigenvalue (no shift below it was found)")
+    hi, _ = form.quotient(form.full(np.ones(n)))  # any vector's quotient is above the lowest eigenvalue
+    floor = 1e-12 * max(hi - lo, 1e-300)
+    for _ in range(200):  # to 1e-4 of the eigenvalue itself: inverse iteration then contracts fast
+        if hi - lo <= 1e-4 * abs(hi) + floor:
+            break
+        mid = 0.5 * (lo + hi)
+        c = chol(mid)
+        if c is None:
+            hi = mid
+        else:
+            lo, c_lo = mid, c
+    x = form.mesh.nodes()[f]
+    t = (x - x.min()) / max(float(np.ptp(x)), 1e-300) * 2.0 - 1.0
+    X = np.stack([t**j for j in range(m)], axis=1)
+    X[:, 0] = 1.0
+    sq = np.sqrt(M)
+    prev, last_change = math.inf, math.inf
+    best = None
+    since = 0
+    ritz = np.zeros(m)
+    for _it in range(maxit):
+        Y = sla.cho_solve_banded((c_lo, True), M[:, None] * X, check_finite=False)
+        # an M-orthonormal basis of the block (QR of M^1/2 Y), then Rayleigh-Ritz with a itself
+        _, Rq = np.linalg.qr(sq[:, None] * Y)
+        Q = sla.solve_triangular(Rq, Y.T, trans="T", check_finite=False).T
+        Af = form.full(Q)
+        AQ = np.stack([_apply(form, Af[:, j]) for j in range(Q.shape[1])], axis=1)[f]
+        T = Q.T @ AQ
+        S = Q.T @ (M[:, None] * Q)
+        ritz, Z = sla.eigh(0.5 * (T + T.T), 0.5 * (S + S.T), check_finite=False)
+        X = Q @ Z
+        g = form.full(X[:, 0])
+        value, scale = form.quotient(g)
+        improved = best is None or value < best[0] - 16 * EPS * scale
+        if best is None or value < best[0]:
+            best = (value, scale, g)
+        since = 0 if improved else since + 1
+        change = abs(value - prev)
+        prev = value
+        if change <= 16 * EPS * scale:
+            break
+        if since >= 8 and change >= 0.5 * last_change:
+            break  # no longer improving: settled at the rounding level (a strongly graded mesh)
+        last_change = change
+        # move the shift up towards the lowest eigenvalue, keeping it below (a
+        # failed Cholesky says the trial was above): half the Ritz gap under the
+        # lowest Ritz value, so the iteration contracts by ~1/3 a step
+        gap = (ritz[1] - ritz[0]) if ritz.size > 1 else abs(value - lo)
+        trial = min(value, float(ritz[0])) - 0.5 * max(gap, 4.0 * change, 64 * EPS * scale)
+        if trial > lo:
+            c = chol(trial)
+            if c is not None:
+                lo, c_lo = trial, c
+    else:
+        raise ConvergenceError(f"banded inverse iteration did not settle ({n} unknowns)")
+    value, scale, g = best
+    others = tuple(float(v) for v in ritz[1:k])
+    return Eigen(value, scale, _normalise(g), tuple(max(o, value) for o in others), n)
+
+
+def _apply(form: Form, g: np.ndarray) -> np.ndarray:
+    """a g (matrix-free, element by element) for a full nodal vector g."""
+    ge = g[form.idx]
+    out = np.bincount(form.idx.ravel(), weights=np.einsum("eij,ej->ei", form.Ke, ge).ravel(),
+                      minlength=form.mesh.size)
+    return out + (form.qd + form.bd) * g
+
+
+def nodeless(g: np.ndarray, tol: float = 1e-6) -> bool:
+    """Whether g (max |g| = 1) has no sign change beyond ``tol`` of its maximum:
+    the ground state of a Sturm-Liouville problem has no interior zero."""
+    return bool(np.all(g >= -tol) or np.all(g <= tol))

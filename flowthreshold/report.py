@@ -1,0 +1,129 @@
+"""Text layouts of the results for a terminal: lines and rich tables.  The
+command line only prints what these return."""
+
+from __future__ import annotations
+
+import math
+
+from .materials import MATERIALS
+
+
+def pm(x: float, err: float) -> str:
+    return f"{x:.15g} ± {err:.1e}"
+
+
+def _material_text(m) -> str:
+    return f"({m.describe()})"
+
+
+def threshold_lines(r) -> list[str]:
+    c = r.configuration
+    lines = [f"{c.name}  {c.size_symbol}/d = {r.size:g}  {c.describe_walls(r.walls)}  {_material_text(r.material)}",
+             f"  {c.wall_symbol} threshold = {pm(r.threshold, r.error_estimate)}",
+             f"  excess over mu_s   = {pm(r.excess, r.error_estimate)}"]
+    if r.theta_deg is not None:
+        lines.append(f"  theta_stop         = {r.theta_deg:.12g} deg ± {r.theta_deg_error:.1e}")
+    res = "" if r.resolution is None else (f" ({r.resolution} digits)" if r.method == "mpmath"
+                                           else f" ({r.resolution} unknowns)")
+    lines.append(f"  method             = {r.method}{res}")
+    return lines
+
+
+def critical_lines(r) -> list[str]:
+    c = r.configuration
+    angle = f" (theta = {math.degrees(math.atan(r.mu_wall)):.6g} deg)" if c.angle else ""
+    return [f"{c.name}  {c.wall_symbol} = {r.mu_wall:.12g}{angle}  {c.describe_walls(r.walls)}  "
+            f"{_material_text(r.material)}",
+            f"  critical {c.size_label} = {pm(r.size, r.error_estimate)}   (method {r.method})"]
+
+
+def _table(title: str):
+    from rich.table import Table
+
+    return Table(title=title)
+
+
+def locus_table(L):
+    c = L.configuration
+    t = _table(f"{c.title} ({c.describe_walls(L.walls)}; {L.material.describe()})")
+    t.add_column(f"{c.size_symbol}/d", justify="right")
+    t.add_column(c.wall_symbol, justify="right")
+    if c.angle:
+        t.add_column("theta_deg", justify="right")
+    t.add_column("excess", justify="right")
+    t.add_column("error", justify="right")
+    t.add_column("status")
+    for p in L.points:
+        r = p.result
+        if r is None:
+            t.add_row(f"{p.size:.6g}", "", *([""] if c.angle else []), "", "", p.status[:60])
+            continue
+        row = [f"{r.size:.6g}", f"{r.threshold:.12f}"]
+        if c.angle:
+            row.append(f"{r.theta_deg:.9f}")
+        row += [f"{r.excess:.10e}", f"{r.error_estimate:.1e}", "ok"]
+        t.add_row(*row)
+    return t
+
+
+def compare_table(loci: dict):
+    first = next(iter(loci.values()))
+    t = _table(f"flow thresholds ({first.material.describe()})")
+    t.add_column("size/d", justify="right")
+    for L in loci.values():
+        t.add_column(f"{L.configuration.name} {L.configuration.size_symbol} ({L.walls.bc})", justify="right")
+    for i, s in enumerate(first.sizes):
+        t.add_row(f"{s:.6g}", *["" if math.isnan(L.thresholds[i]) else f"{L.thresholds[i]:.10f}" for L in loci.values()])
+    return t
+
+
+def phase_table(P):
+    c = P.configuration
+    t = _table(f"{c.title} ({c.describe_walls(P.walls)}): flows where lambda > 0 ('#'), no flow '.', failed '?'")
+    t.add_column(f"{c.size_symbol}/d", justify="right")
+    t.add_column("threshold", justify="right")
+    t.add_column(f"{c.wall_symbol} {P.mu_walls[0]:g} .. {P.mu_walls[-1]:g}")
+    for i, s in enumerate(P.sizes):
+        marks = "".join("?" if math.isnan(v) else ("#" if v > 0 else ".") for v in P.growth_rate[i])
+        t.add_row(f"{s:.6g}", "" if math.isnan(P.thresholds[i]) else f"{P.thresholds[i]:.6f}", marks)
+    return t
+
+
+def materials_table():
+    t = _table("material presets (override with --mu-s, --A, --b)")
+    for col in ("name", "law", "mu_s", "A", "b", "mu_2", "I0", "validated mu <"):
+        t.add_column(col, no_wrap=True)
+    for m in MATERIALS.values():
+        d = m.to_dict()
+        t.add_row(*[("" if d[k] is None else f"{d[k]:g}" if isinstance(d[k], float) else str(d[k]))
+                    for k in ("name", "law", "mu_s", "A", "b", "mu_2", "I0", "mu_valid_max")])
+    return t
+
+
+def materials_json() -> list[dict]:
+    return [m.to_dict() for m in MATERIALS.values()]
+
+
+def eigen_lines(study) -> list[str]:
+    from .stability.solver import EigenResult
+
+    r = study.result
+    if isinstance(r, EigenResult):
+        lines = [f"growth rate lambda = {pm(r.growth_rate, r.error_estimate)}   ({'flows' if r.flows else 'no flow'})"]
+        if len(r.eigenvalues) > 1:
+            lines.append("  eigenvalues = " + ", ".join(f"{v:.12g}" for v in r.eigenvalues)
+                         + "  (after the first: not error-controlled)")
+        if r.bound:
+            lines.append(f"  mode peak at x = {r.peak:.6g}, |g| >= 1e-6 on {r.extent[0]:.6g}:{r.extent[1]:.6g}; "
+                         f"meshed {r.domain_used[0]:g}:{r.domain_used[1]:.6g}")
+    else:
+        lines = [f"threshold {r.parameter} = {pm(r.threshold, r.error_estimate)}   (method {r.method})"]
+        if len(r.roots) > 1:
+            lines.append("  all roots in the bracket: " + ", ".join(f"{v:.12g}" for v in r.roots)
+                         + " (the threshold is the first)")
+    lines.append(f"  {r.message}")
+    return lines
+
+
+def failure_summary(n_failed: int, n_total: int, first_status: str) -> str:
+    return (f"{n_failed} of {n_total} point(s) could not be computed (status column); first: {first_status[:160]}")

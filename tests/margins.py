@@ -1,0 +1,68 @@
+"""The distribution of actual error / error estimate over every reference point
+(tests/data/*.csv): the numbers behind the error model's safety factor.
+
+Run:  python tests/margins.py            (with the BLAS threads of the environment)
+      OPENBLAS_NUM_THREADS=1 python tests/margins.py
+Prints, per route, the number of points, the largest ratio actual/estimate and
+how many exceed 1/10, 1/3 (the margin the estimates promise) and 1.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(__file__))
+
+from conftest import EXTREME, GENERIC, THRESHOLDS, material_of, walls_of  # noqa: E402
+
+import flowthreshold as ft  # noqa: E402
+
+
+def ratios(rows, **kw):
+    out = []
+    for row in rows:
+        bc, surface = walls_of(row)
+        r = ft.threshold(row["configuration"], float(row["size"]), material_of(row), bc=bc, surface=surface, **kw)
+        err = abs(r.excess - float(row["excess"]))
+        out.append(err / r.error_estimate if r.error_estimate > 0 else (0.0 if err == 0 else math.inf))
+    return out
+
+
+def generic_ratios():
+    from test_generic import CASES  # the same problems the tests solve
+
+    out = []
+    for name, (field, domain, kw) in CASES.items():
+        r = ft.growth_rate(ft.StabilityProblem(field, domain, **kw), rtol=1e-10)
+        out.append(abs(r.growth_rate - float(GENERIC[name]["value"])) / r.error_estimate)
+    return out
+
+
+def report(label, values):
+    v = np.array(values)
+    print(f"{label:46s} {v.size:4d} points  max {v.max():.3f}  > 1/10: {int(np.sum(v > 0.1)):3d}  "
+          f"> 1/3: {int(np.sum(v > 1 / 3))}  > 1: {int(np.sum(v > 1))}")
+    return v
+
+
+def main():
+    threads = os.environ.get("OPENBLAS_NUM_THREADS", "default")
+    print(f"BLAS threads: {threads}")
+    t0 = time.perf_counter()
+    allv = []
+    allv += list(report("thresholds.csv, default route", ratios(THRESHOLDS)))
+    allv += list(report("thresholds.csv, --method eigen (disks)",
+                        ratios([r for r in THRESHOLDS if r["mu_s"] == "0.272" and not r["mu_2"]], method="eigen")))
+    allv += list(report("extreme.csv, default route", ratios(EXTREME)))
+    allv += list(report("generic.csv, growth rates", generic_ratios()))
+    report("all", allv)
+    print(f"{time.perf_counter() - t0:.0f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,19 @@
+"""The work-precision benchmark on one configuration and one size (timing itself
+is not asserted: only that every route reports and the tool's own are exact)."""
+
+from flowthreshold.bench import cheb_competitor, references, run_bench, tables
+
+
+def test_bench_one_size():
+    B = run_bench(["chute"], [20.0], timeout=60, loci=False)
+    by = {r.method: r for r in B.rows}
+    assert {"auto", "closed", "mpmath 15 digits", "mpmath 30 digits", "eigen"} <= set(by)
+    assert by["auto"].status == "ok" and by["auto"].relative_error <= 1e-14
+    assert by["eigen"].relative_error <= 1e-10
+    assert len(tables(B)) == 2 and B.rows_csv()[0][0] == "chute"
+
+
+def test_competitor_is_what_it_claims():
+    """The yardstick (Chebyshev N = 40 + eig) is right at moderate sizes, within 1e-6."""
+    ref = references()[("annular", 20.0)]
+    assert abs(cheb_competitor("annular", 20.0) - ref) / ref < 1e-6

@@ -1,0 +1,317 @@
+"""The generic solver on ordinary fields a user will try, against references made
+by another method (tests/data/generic.csv: Taylor-series shooting in mpmath,
+make_generic_references.py), and against answers derived here."""
+
+import math
+
+import numpy as np
+import pytest
+from conftest import GENERIC, Check
+from scipy.optimize import brentq
+from scipy.special import jn_zeros
+
+import flowthreshold as ft
+from flowthreshold.errors import ConvergenceError, InputError, NoThresholdError
+from flowthreshold.stability.fields import parse_expression
+from flowthreshold.stability.problem import BC, StabilityProblem
+from flowthreshold.stability.study import eigen_study
+from flowthreshold.stability.threshold import Family, parameter_threshold
+
+MU_S, A2 = 0.272, 0.81
+G = lambda x, c, w, p=2: np.exp(-(((x - c) / w) ** p))  # noqa: E731
+INF = math.inf
+
+# case: (field, domain, keyword arguments of StabilityProblem)
+CASES = {
+    "gauss-w0.5": (lambda x: 0.2 + 1.0 * G(x, 50, 0.5), (0.0, 100.0), {}),
+    "gauss-w0.2-dd": (lambda x: 0.2 + 2 * G(x, 50, 0.2), (0.0, 100.0), {"bc_left": "dirichlet", "bc_right": "dirichlet"}),
+    "supergauss": (lambda x: 0.26 + 0.0120001 * G(x, 5, 0.05, 4), (0.0, 10.0),
+                   {"bc_left": "dirichlet", "bc_right": "dirichlet"}),
+    "gauss-w0.01": (lambda x: 0.2 + 0.0721 * G(x, 5, 0.01), (0.0, 10.0), {}),
+    "robin-surface": (lambda x: 0.3 - 0.01 * x, (0.0, 10.0), {"bc_left": "robin:-50", "bc_right": "robin:-50"}),
+    "far-feature": (lambda x: 0.2 + 0.2 * G(x, 1000, 3), (0.0, INF), {}),
+    "weak-bound": (lambda x: 0.2 + 0.01 * G(x, 0, 1), (0.0, INF), {}),
+    "bound-0.012": (lambda x: 0.2 + 0.012 * G(x, 0, 3), (0.0, INF), {}),
+    "wall-exp": (lambda x: 0.2 + 0.1 * np.exp(-(1000 - x) / 2), (0.0, 1000.0), {"bc_right": "dirichlet"}),
+    "two-wells": (lambda x: 0.2 + 0.1 * G(x, 25, 2) + 0.1 * G(x, 55, 2), (0.0, 80.0), {}),
+    "two-wells-1e-2": (lambda x: 0.2 + 0.11 * G(x, 25, 2) + 0.1 * G(x, 55, 2), (0.0, 80.0), {}),
+    "two-wells-A0.3": (lambda x: 0.2 + 0.1 * G(x, 25, 2) + 0.1 * G(x, 55, 2), (0.0, 80.0),
+                       {"material": ft.DISKS.with_overrides(A=0.3)}),
+    "two-wells-A0.1": (lambda x: 0.2 + 0.1 * G(x, 25, 2) + 0.1 * G(x, 55, 2), (0.0, 80.0),
+                       {"material": ft.DISKS.with_overrides(A=0.1)}),
+    "off-centre-bump": (lambda x: 0.2 + 0.1 * G(x, 30, 3), (0.0, 100.0), {}),
+    "tanh-front": (lambda x: 0.3 + 0.05 * np.tanh((x - 5) / 0.01), (0.0, 10.0), {}),
+    "well-near-dirichlet": (lambda x: 0.2 + 0.4 * G(x, 1, 0.5), (0.0, INF), {"bc_left": "dirichlet"}),
+    "pole-outside": (lambda x: 0.25 + 0.01 / x, (0.01, 20.0), {}),
+    "coulomb-tail": (lambda x: 0.262 + 0.05 / (1 + x), (0.0, INF), {}),
+    "spherical-gauss": (lambda r: 0.4 * G(r, 0, 7), (0.0, INF), {"geometry": "spherical"}),
+    "end-sqrt": (lambda x: 0.3 - 0.05 * np.sqrt(x), (0.0, 10.0), {}),
+}
+EXPRESSIONS = {  # the same fields as text, through the command line's parser (kinks found by it)
+    "sqrt-kink": ("0.35-0.02*sqrt((x-3)^2)", (0.0, 10.0)),
+}
+
+
+def test_reference_table_is_complete():
+    assert set(CASES) | set(EXPRESSIONS) <= set(GENERIC)
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_generic_field_against_shooting(case):
+    """The growth rate within 1e-10 of the shooting reference (relative to the
+    operator's scale), the estimate above 3x the actual error."""
+    field, domain, kw = CASES[case]
+    r = ft.growth_rate(StabilityProblem(field, domain, **kw), rtol=1e-10)
+    ref = float(GENERIC[case]["value"])
+    err = abs(r.growth_rate - ref)
+    assert err <= 1e-10 * max(abs(ref), 0.072), (case, r.growth_rate, ref)
+    assert err * 3 <= r.error_estimate, (case, err, r.error_estimate)
+    assert r.converged and r.bound
+
+
+@pytest.mark.parametrize("case", sorted(EXPRESSIONS))
+def test_generic_expression_against_shooting(case):
+    text, domain = EXPRESSIONS[case]
+    st = eigen_study(field=text, domain=domain)
+    ref = float(GENERIC[case]["value"])
+    chk = Check(1e-10)
+    chk(case, st.result.growth_rate, st.result.error_estimate, ref)
+    chk.done()
+    assert st.inputs["field"] == text
+
+
+def test_near_degenerate_wells_are_flagged():
+    """Mirror-symmetric wells: the gap to the second eigenvalue is reported (1.4e-11
+    at A = 0.3, above the tolerance 7e-12, so not flagged); at A = 0.1 it is far
+    below the tolerance: the eigenvalue is still exact and the result says the
+    eigenfunction is not unique."""
+    field, domain, kw = CASES["two-wells-A0.3"]
+    r = ft.growth_rate(StabilityProblem(field, domain, **kw), rtol=1e-10)
+    assert 1e-12 < r.gap < 1e-10 and not r.degenerate
+    field, domain, kw = CASES["two-wells-A0.1"]
+    r = ft.growth_rate(StabilityProblem(field, domain, **kw), rtol=1e-10)
+    assert r.degenerate and "near-degenerate" in r.message
+    field, domain, kw = CASES["two-wells-1e-2"]
+    assert not ft.growth_rate(StabilityProblem(field, domain, **kw)).degenerate
+
+
+def test_the_whole_user_domain_is_meshed():
+    field, domain, kw = CASES["wall-exp"]
+    r = ft.growth_rate(StabilityProblem(field, domain, **kw))
+    assert r.domain_used == (0.0, 1000.0) and r.extent[0] == 0.0  # the mode spans the whole layer
+    field, domain, kw = CASES["far-feature"]
+    r = ft.growth_rate(StabilityProblem(field, domain, **kw))
+    assert abs(r.peak - 1000.0) < 3 and r.domain_used[1] > 1000.0
+
+
+def test_no_bound_state_is_the_continuum_edge():
+    """A well too weak (or too close to a Dirichlet wall) to bind on a semi-infinite
+    domain: the top of the spectrum is S(inf), said so."""
+    p = StabilityProblem(lambda x: 0.2 + 0.15 * G(x, 1, 0.5), (0.0, INF), bc_left="dirichlet")
+    r = ft.growth_rate(p)
+    assert r.growth_rate == pytest.approx(0.2 - MU_S, abs=1e-15) and not r.bound
+    assert "continuous spectrum" in r.message and r.error_estimate < 1e-10
+
+
+# ---------------------------------------------------------------- answers derived here
+
+@pytest.mark.parametrize("geometry,k", [("cartesian", math.pi / 2), ("cylindrical", None), ("spherical", math.pi)])
+def test_uniform_field_exact(geometry, k):
+    """mu const on [0, R], regular centre, g(R) = 0: lambda = (mu - mu_s) - A^2 k^2/R^2,
+    k = pi/2 (slab), j_{0,1} (disk), pi (ball: g = sin(pi r/R)/r)."""
+    R, mu = 7.0, 0.4
+    k = jn_zeros(0, 1)[0] if k is None else k
+    r = ft.growth_rate(StabilityProblem(lambda x: mu + 0 * x, (0.0, R), ft.DISKS, geometry, "neumann", "dirichlet"))
+    exact = (mu - MU_S) - A2 * k**2 / R**2
+    assert abs(r.growth_rate - exact) * 3 <= r.error_estimate <= 1e-13
+    assert np.all(r.eigenfunction > -1e-12)
+
+
+def test_robin_end_exact():
+    """g' = k g at x = L with k = -q tan(q L), Neumann at 0: g = cos(q x), lambda = S - A^2 q^2."""
+    q, L, mu = 0.3, 4.0, 0.35
+    p = StabilityProblem(lambda x: mu + 0 * x, (0.0, L), bc_right=BC("robin", -q * math.tan(q * L)))
+    r = ft.growth_rate(p)
+    assert abs(r.growth_rate - ((mu - MU_S) - A2 * q * q)) * 3 <= r.error_estimate
+
+
+def test_robin_text_form_is_accepted_by_the_library():
+    p = StabilityProblem(lambda x: 0.3 - 0.01 * x, (0.0, 10.0), bc_left="robin:-50", bc_right="robin:-50")
+    assert p.bc_left == BC("robin", -50.0)
+    with pytest.raises(InputError, match="allowed: robin:k"):
+        BC.parse("robin")
+
+
+def test_jump_in_the_field_exact():
+    """S = s1 on [0, a), -s2 on (a, L], g'(0) = 0, g(L) = 0 (derived here): cos(kx)
+    and sinh(q(L - x)), A^2 k^2 = s1 - lambda, A^2 q^2 = lambda + s2, matched in
+    g'/g at a: k tan(k a) = q coth(q (L - a))."""
+    s1, s2, a, L = 0.1, 0.2, 5.0, 12.0
+
+    def F(lam):
+        k, q = math.sqrt((s1 - lam) / A2), math.sqrt((lam + s2) / A2)
+        return k * math.tan(k * a) - q / math.tanh(q * (L - a))
+
+    lo = s1 - A2 * (math.pi / (2 * a)) ** 2
+    exact = brentq(F, lo + 1e-12, s1 - 1e-12, xtol=1e-17, rtol=1e-15)
+    p = StabilityProblem(lambda x: np.where(x < a, MU_S + s1, MU_S - s2), (0.0, L), bc_right="dirichlet",
+                         breakpoints=(a,))
+    r = ft.growth_rate(p, rtol=1e-12)
+    assert abs(r.growth_rate - exact) * 3 <= r.error_estimate <= 1e-12
+
+
+def test_chute_field_with_a_kink_at_the_centre():
+    """The full chute |x| on [-W/2, W/2] (kink found by the parser) equals the half
+    chute with a symmetry wall: one number by two problems."""
+    full = eigen_study(field="0.35*abs(x)/10", domain=(-10.0, 10.0)).result
+    half = ft.growth_rate(StabilityProblem(lambda x: 0.35 * x / 10, (0.0, 10.0)))
+    assert abs(full.growth_rate - half.growth_rate) <= full.error_estimate + half.error_estimate
+
+
+def test_kinks_the_parser_finds():
+    assert parse_expression("0.35-0.02*sqrt((x-3)^2)").kinks((0.0, 10.0), {}) == pytest.approx((3.0,), abs=1e-12)
+    assert parse_expression("0.3+0.05*abs(x-2)").kinks((0.0, 10.0), {}) == pytest.approx((2.0,), abs=1e-12)
+    assert parse_expression("min(0.3, 0.4-0.01*x)").kinks((0.0, 20.0), {}) == pytest.approx((10.0,), abs=1e-12)
+
+
+def test_convergence_is_spectral_in_the_degree():
+    """The half chute: the error of a fixed mesh falls by >= 100x per 2 degrees
+    (analytic coefficients: geometric convergence) down to ~1e-15 at degree 12."""
+    from flowthreshold.numerics.sem import Mesh, lowest
+    from flowthreshold.stability.solver import form
+
+    p = StabilityProblem(lambda x: 0.35 * x / 10, (0.0, 10.0))
+    ref = ft.growth_rate(p, rtol=1e-13).growth_rate
+    errs = [abs(-lowest(form(p, Mesh(np.array([0.0, 10.0]), n))).value - ref) for n in (4, 6, 8, 10)]
+    assert errs[0] > 1e-5 and errs[-1] < 1e-11
+    assert all(b < 0.01 * a for a, b in zip(errs, errs[1:], strict=False))
+
+
+def test_end_singularity_is_graded_towards():
+    field, domain, kw = CASES["end-sqrt"]
+    r = ft.growth_rate(StabilityProblem(field, domain, **kw))
+    assert r.x[1] - r.x[0] < 1e-5  # elements graded into the sqrt(x) end
+
+
+def test_cost_is_bounded_before_the_solve(tmp_path):
+    """A 2000-row profile (the documented maximum) solves on the banded path; a
+    field that needs more than the element cap is refused in one line."""
+    x = np.linspace(0.0, 100.0, 2000).tolist()
+    path = tmp_path / "p.csv"
+    path.write_text("x,mu\n" + "".join(f"{a!r},{0.2 + 0.1 * math.exp(-((a - 40) / 5) ** 2)!r}\n" for a in x))
+    r = eigen_study(field_csv=str(path)).result
+    assert r.elements >= 1999 and r.converged
+    with pytest.raises(InputError, match="at most 4000 elements"):
+        ft.growth_rate(StabilityProblem(lambda x: 0.3 + 0.05 * np.abs(np.sin(50 * x)), (0.0, 300.0),
+                                        breakpoints=tuple(np.arange(1, 4700) * math.pi / 50)))
+
+
+def test_pchip_profile_converges_like_h4_and_is_exact_for_linear_data(tmp_path):
+    exact = eigen_study(field="0.4*exp(-x/4)", domain=(0.0, 10.0), bc_right="dirichlet").result.growth_rate
+    errs, hs = [], []
+    for n in (21, 41, 81):
+        xs = np.linspace(0.0, 10.0, n)
+        path = tmp_path / f"p{n}.csv"
+        path.write_text("x,mu\n" + "".join(f"{a!r},{0.4 * math.exp(-a / 4)!r}\n" for a in xs.tolist()))
+        errs.append(abs(eigen_study(field_csv=str(path), bc_right="dirichlet").result.growth_rate - exact))
+        hs.append(xs[1] - xs[0])
+    assert 3.5 < np.polyfit(np.log(hs), np.log(errs), 1)[0] < 4.5
+    lin = tmp_path / "lin.csv"
+    lin.write_text("# a comment line\nz,mu,extra\n0,0.40,a\n3,0.37,b\n10,0.30,c\n")
+    r = eigen_study(field_csv=str(lin), bc_right="dirichlet").result
+    e = eigen_study(field="0.4 - 0.01*x", domain=(0.0, 10.0), bc_right="dirichlet").result
+    assert abs(r.growth_rate - e.growth_rate) <= r.error_estimate + e.error_estimate
+
+
+# ---------------------------------------------------------------- thresholds along a parameter
+
+def test_pencil_and_scan_are_one_number():
+    fam = Family(lambda x, mu_w: mu_w / (1 + x / 23.5), (0.0, 60.0), "mu_w")
+    a = parameter_threshold(fam)
+    b = parameter_threshold(fam, (0.28, 0.6))
+    assert a.method == "pencil" and b.method == "scan"
+    assert abs(a.threshold - b.threshold) <= a.error_estimate + b.error_estimate
+
+
+def test_bracket_scan_finds_every_root_inside():
+    """lambda(c) for a bump centred at c between two Dirichlet walls: negative at
+    both ends of the bracket, positive in the middle; both roots are found, the
+    first is the threshold, and they are mirror images (c <-> 20 - c)."""
+    fam = Family(lambda x, c: 0.2 + 0.25 * np.exp(-((x - c) / 2) ** 2), (0.0, 20.0), "c", bc_left="dirichlet",
+                 bc_right="dirichlet")
+    r = parameter_threshold(fam, (0.0, 20.0))
+    assert len(r.roots) == 2 and r.threshold == r.roots[0]
+    assert r.roots[0] + r.roots[1] == pytest.approx(20.0, abs=2 * r.error_estimate + 1e-12)
+    lam = ft.growth_rate(fam.problem(10.0)).growth_rate
+    assert lam > 0.02  # what a scan that looked at the ends only would call "no flow"
+
+
+@pytest.mark.parametrize("field,domain,name,bracket", [
+    (lambda x, w: 0.4 * np.exp(-(x / w) ** 2), (0.0, INF), "w", (0.5, 50.0)),
+    (lambda x, a: 0.2 + a * a * np.exp(-x**2), (0.0, INF), "a", (0.1, 3.0)),
+])
+def test_thresholds_with_hard_bracket_ends(field, domain, name, bracket):
+    """The root is easy though the ends are not (a thin field, an unbound state at
+    one end): lambda at the root is 0 within its estimate."""
+    fam = Family(field, domain, name)
+    r = parameter_threshold(fam, bracket)
+    at = ft.growth_rate(fam.problem(r.threshold), rtol=1e-12)
+    assert abs(at.growth_rate) <= abs(r.slope) * r.error_estimate + at.error_estimate
+
+
+def test_no_threshold_is_reported_with_its_reason():
+    fam = Family(lambda x, c: 0.2 + 0.01 * np.exp(-((x - c) / 2) ** 2), (0.0, 20.0), "c")
+    with pytest.raises(NoThresholdError) as exc:
+        parameter_threshold(fam, (0.0, 20.0))
+    assert exc.value.reason == "never" and exc.value.growth_rate < 0
+    flows = Family(lambda x, mu_w: 0.5 + mu_w + 0 * x, (0.0, 10.0), "mu_w")
+    with pytest.raises(NoThresholdError) as exc:
+        parameter_threshold(flows)
+    assert exc.value.reason == "flows"
+
+
+def test_huge_user_domain_threshold():
+    """mu_w/(1 + x/1e9) on [0, 1e12]: the shear-gravity field at l = 1e9, with a far
+    Neumann wall that the mode never sees (decayed by ~exp(-1e6)): the threshold is
+    the closed form's."""
+    st = eigen_study(field="mu_w/(1+x/1e9)", domain=(0.0, 1e12), threshold_in="mu_w", rtol=1e-10)
+    ref = ft.threshold("shear-gravity", 1e9)
+    assert abs(st.result.threshold - ref.threshold) <= st.result.error_estimate + ref.error_estimate
+    assert st.to_dict()["threshold"] == st.result.threshold
+
+
+def test_jop_law_with_a_dirichlet_wall_has_no_threshold_at_small_sizes():
+    """The Jop source stays bounded at a Dirichlet wall as mu_w -> mu_2, so at small
+    sizes the growth rate stays negative: no threshold, exit 1 -- not bad input."""
+    for config, size in (("chute", 2.0), ("annular", 2.0), ("shear-gravity", 2.0)):
+        with pytest.raises(NoThresholdError) as exc:
+            ft.threshold(config, size, ft.GLASS_BEADS, bc="dirichlet")
+        assert exc.value.reason == "never" and exc.value.growth_rate < 0
+
+
+def test_jop_law_small_sizes_do_not_depend_on_the_tolerance():
+    values = [ft.threshold("annular", 2.0, ft.GLASS_BEADS, rtol=t) for t in (1e-4, 1e-6, 1e-10)]
+    best = values[-1]
+    for v in values:
+        assert abs(v.threshold - best.threshold) <= v.error_estimate + best.error_estimate
+
+
+def test_hostile_expressions_are_refused():
+    for text in ("__import__('os')", "x.__class__", "exp(x)**", "lambda: 1", "open('f')", "x;1", "((((x", "1e999**x",
+                 "x" * 2000, "(" * 100 + "x" + ")" * 100):
+        with pytest.raises(InputError):
+            parse_expression(text)
+
+
+def test_expression_parameters():
+    e = parse_expression("mu_w/(1 + x/23.5)")
+    assert e.parameters == ("mu_w",) and float(e(0.0, mu_w=0.4)) == 0.4
+    with pytest.raises(InputError, match="no value"):
+        eigen_study(field="mu_w/(1+x)", domain=(0.0, 5.0))
+
+
+def test_convergence_failure_is_never_called_converged():
+    """A tolerance below what double precision reaches says so, with what it attained."""
+    with pytest.raises(ConvergenceError) as exc:
+        ft.growth_rate(StabilityProblem(lambda x: 0.3 + 0.05 * np.tanh(x - 5), (0.0, 10.0)), rtol=1e-15)
+    assert exc.value.attained is not None and 1e-15 < exc.value.attained < 1e-12

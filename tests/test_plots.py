@@ -1,0 +1,64 @@
+"""Pictures: drawn from the data (labels where the regions are, a log axis when
+asked), written atomically, refused before any work without matplotlib."""
+
+import numpy as np
+import pytest
+
+import flowthreshold as ft
+from flowthreshold import plots
+
+
+def _texts(fig):
+    ax = fig.axes[0]
+    return {t.get_text(): t.get_position() for t in ax.texts}, ax
+
+
+@pytest.mark.parametrize("config", ["incline", "annular", "chute"])
+def test_locus_labels_sit_in_their_regions(config):
+    L = ft.locus(config, np.geomspace(5, 200, 30))
+    fig = plots.locus_figure(L, log=True)
+    texts, ax = _texts(fig)
+    assert ax.get_yscale() == "log"
+    (xn, yn), (xf, yf) = texts["no flow"], texts["flow"]
+    assert xn < np.interp(yn, L.sizes, L.thresholds) and np.interp(yf, L.sizes, L.thresholds) < xf
+    assert ax.get_xlim()[0] < xn and xf < ax.get_xlim()[1]
+    lin = plots.locus_figure(L)
+    assert lin.axes[0].get_yscale() == "linear"
+
+
+def test_phase_labels_from_the_sign_of_the_growth_rate():
+    P = ft.phase("chute", np.linspace(0.3, 0.5, 6), np.linspace(10, 100, 5))
+    fig = plots.phase_figure(P)
+    texts, ax = _texts(fig)
+    for text, sign in (("flow", 1), ("no flow", -1)):
+        x, y = texts[text]
+        i, j = np.argmin(np.abs(P.sizes - y)), np.argmin(np.abs(P.mu_walls - x))
+        assert np.sign(P.growth_rate[i, j]) == sign or abs(P.growth_rate[i, j]) < 0.05
+
+
+def test_compare_picture_is_written(tmp_path):
+    path = tmp_path / "c.svg"
+    plots.compare(ft.compare(np.linspace(5, 200, 20)), str(path))
+    assert path.read_text().startswith("<?xml") and [p.name for p in tmp_path.iterdir()] == ["c.svg"]
+
+
+def test_bad_picture_path_is_refused_before_work(tmp_path):
+    with pytest.raises(ft.InputError, match="suffix"):
+        plots.output(str(tmp_path / "x.gif"))
+    with pytest.raises(ft.InputError, match="does not exist"):
+        plots.output(str(tmp_path / "no" / "x.png"))
+
+
+def test_missing_matplotlib_says_how_to_install(monkeypatch):
+    import builtins
+
+    real = builtins.__import__
+
+    def no_mpl(name, *a, **k):
+        if name.startswith("matplotlib"):
+            raise ImportError(name)
+        return real(name, *a, **k)
+
+    monkeypatch.setattr(builtins, "__import__", no_mpl)
+    with pytest.raises(ft.InputError, match="pip install"):
+        plots.require()
