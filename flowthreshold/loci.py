@@ -10,7 +10,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from . import checks, configurations
-from .configurations.base import METHODS, Configuration
+from .configurations.base import METHODS, Configuration, Solve
 from .errors import FlowThresholdError, InputError
 from .materials import DISKS, Material
 from .numerics import errormodel as em
@@ -47,7 +47,14 @@ def locus(configuration: str | Configuration, sizes: Sequence[float] | np.ndarra
     walls = walls_for(cfg, material, bc, surface, outer_radius, depth, float(np.max(grid)) if outer_radius else None)
     method = checks.choice("method", method, METHODS)
     tol = checks.rtol(rtol) if rtol is not None else default_rtol(cfg, material, walls, method)
-    batch = _batch(cfg, grid, material, walls, method, tol)
+    route_name = "per-point"
+    batch = _interpolated(cfg, grid, material, walls, method, tol)
+    if batch is not None:
+        route_name = f"chebyshev interpolation in log(size), {batch[0].resolution} nodes"
+    else:
+        batch = _batch(cfg, grid, material, walls, method, tol)
+        if any(b is not None for b in batch):
+            route_name = "vectorised"
     points = []
     for i, s in enumerate(grid):
         s = float(s)
@@ -64,7 +71,78 @@ def locus(configuration: str | Configuration, sizes: Sequence[float] | np.ndarra
             points.append(LocusPoint(s, r))
         if progress is not None:
             progress(i + 1, grid.size)
-    return Locus(cfg, walls, material, tuple(points), "vectorised" if any(b is not None for b in batch) else "per-point")
+    return Locus(cfg, walls, material, tuple(points), route_name)
+
+
+INTERPOLATE_MIN = 40
+"""Loci of at least this many points (over more than 1 % in size) are interpolated
+when the configuration's first route asks for it (Route.interpolate)."""
+NODES = (17, 33, 65, 129)
+CHECKS = 4
+
+
+def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, walls, method: str,
+                  tol: float) -> list | None:
+    """The locus from solves at Chebyshev nodes in t = log(size), interpolating
+    y(t) = log(excess) - power t (smooth, and flat at large sizes, where the excess
+    follows size^power).  Per point: relative error estimate = SAFETY x (the
+    coefficient tail + the largest node error x the Lebesgue constant); checked
+    against direct solves at CHECKS points between nodes (the node count doubles
+    while they disagree beyond the estimate).  None when it does not apply or fails:
+    the per-point route takes over."""
+    from .errors import ConvergenceError
+    from .numerics import chebfit
+
+    routes = cfg.routes(material, walls)
+    if method != "auto" or not routes[0].interpolate or grid.size < INTERPOLATE_MIN or cfg.no_size_effect(walls):
+        return None
+    lo, hi = float(np.min(grid)), float(np.max(grid))
+    if hi <= 1.01 * lo:
+        return None
+    a, b = math.log(lo), math.log(hi)
+    power = cfg.power
+    cache: dict[float, object] = {}
+
+    node_tol = max(0.1 * tol, 1e-13)  # what the nodes' routes reach (their estimates carry SAFETY)
+
+    def node(t: float):
+        if t not in cache:
+            cache[t] = solve(cfg, math.exp(t), material, walls, "auto", node_tol)
+        return cache[t]
+
+    try:
+        for n in NODES:
+            ts = chebfit.nodes(n, a, b)
+            sv = [node(float(t)) for t in ts]
+            e = np.array([v.excess for v in sv])
+            if not np.all(e > 0):
+                return None
+            c = chebfit.coefficients(np.log(e) - power * ts)
+            node_rel = max(v.error / v.excess for v in sv)
+            est = em.SAFETY * chebfit.tail(c) + chebfit.lebesgue(n) * node_rel + em.SAFETY * 8 * em.EPS
+            if est > 0.5 * tol:
+                continue
+            # check between the nodes: the midpoints of CHECKS of the widest gaps
+            mids = 0.5 * (ts[1:] + ts[:-1])
+            pick = mids[np.linspace(0, mids.size - 1, CHECKS).round().astype(int)]
+            worst = 0.0
+            for t in pick:
+                direct = node(float(t))
+                interp = math.exp(float(chebfit.evaluate(c, np.array([t]), a, b)[0]) + power * t)
+                worst = max(worst, abs(interp - direct.excess) / direct.excess - direct.error / direct.excess)
+            if worst > est / 3:
+                continue
+            break
+        else:
+            return None
+    except (ConvergenceError, ArithmeticError):
+        return None
+    t_all = np.log(grid)
+    e_all = np.exp(chebfit.evaluate(c, t_all, a, b) + power * t_all)
+    err = est * e_all
+    method_name = "interpolated"
+    return [result(cfg, float(s), material, walls, Solve(float(ex), float(er), method_name, n))
+            for s, ex, er in zip(grid, e_all, err, strict=True)]
 
 
 def _batch(cfg: Configuration, grid: np.ndarray, material: Material, walls, method: str, tol: float) -> list:

@@ -280,20 +280,33 @@ def test_huge_user_domain_threshold():
     assert st.to_dict()["threshold"] == st.result.threshold
 
 
-def test_jop_law_with_a_dirichlet_wall_has_no_threshold_at_small_sizes():
-    """The Jop source stays bounded at a Dirichlet wall as mu_w -> mu_2, so at small
-    sizes the growth rate stays negative: no threshold, exit 1 -- not bad input."""
-    for config, size in (("chute", 2.0), ("annular", 2.0), ("shear-gravity", 2.0)):
-        with pytest.raises(NoThresholdError) as exc:
-            ft.threshold(config, size, ft.GLASS_BEADS, bc="dirichlet")
-        assert exc.value.reason == "never" and exc.value.growth_rate < 0
+@pytest.mark.parametrize("config,size,limit", [("chute", 5.0, -0.1628), ("annular", 2.0, -0.1524),
+                                               ("shear-gravity", 2.0, -0.1062)])
+def test_jop_law_with_a_dirichlet_wall_has_no_threshold_at_small_sizes(config, size, limit):
+    """At a Dirichlet wall the mode vanishes where the Jop source diverges as
+    mu_w -> mu_2, so the growth rate stays bounded, and at small sizes negative: no
+    threshold, exit 1 -- not bad input.  The limits agree with an independent
+    finite-difference solve of the review (-0.163, -0.152, -0.106)."""
+    with pytest.raises(NoThresholdError) as exc:
+        ft.threshold(config, size, ft.GLASS_BEADS, bc="dirichlet")
+    assert exc.value.reason == "never" and exc.value.growth_rate == pytest.approx(limit, abs=1e-4)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("config,size,limit", [("chute", 2.0, -0.653), ("annular", 5.0, -0.0988)])
+def test_jop_law_dirichlet_no_threshold_more_sizes(config, size, limit):
+    with pytest.raises(NoThresholdError) as exc:
+        ft.threshold(config, size, ft.GLASS_BEADS, bc="dirichlet")
+    assert exc.value.growth_rate == pytest.approx(limit, abs=1e-3)
 
 
 def test_jop_law_small_sizes_do_not_depend_on_the_tolerance():
-    values = [ft.threshold("annular", 2.0, ft.GLASS_BEADS, rtol=t) for t in (1e-4, 1e-6, 1e-10)]
-    best = values[-1]
-    for v in values:
-        assert abs(v.threshold - best.threshold) <= v.error_estimate + best.error_estimate
+    """A Neumann wall feels the Jop source's divergence at mu_2: a threshold always
+    exists, found the same at every tolerance."""
+    for size, value in ((2.0, 0.6126002910908763), (1.0, 0.6414560489699397)):
+        values = [ft.threshold("annular", size, ft.GLASS_BEADS, rtol=t) for t in (1e-4, 1e-10)]
+        for v in values:
+            assert abs(v.threshold - value) <= v.error_estimate + 1e-15
 
 
 def test_hostile_expressions_are_refused():

@@ -62,12 +62,15 @@ class Solve:
 @dataclass(frozen=True)
 class Route:
     """One way to the threshold: ``solve(size, material, walls, rtol) -> Solve``,
-    and optionally ``many(sizes, material, walls) -> list[Solve | None]`` for a
-    whole locus at once (None where the point is left to ``solve``)."""
+    optionally ``many(sizes, material, walls) -> list[Solve | None]`` for a whole
+    locus at once (None where the point is left to ``solve``), and whether a long
+    locus should rather be interpolated between solves at Chebyshev nodes in
+    log(size) (``interpolate``: the route costs more than an interpolation)."""
 
     method: str
     solve: Callable[[float, Material, Walls, float], Solve]
     many: Callable[[np.ndarray, Material, Walls], list] | None = None
+    interpolate: bool = False
 
 
 @dataclass(frozen=True)
@@ -239,4 +242,5 @@ def eigen_solve(cfg: Configuration, size: float, material: Material, walls: Wall
 
 
 def eigen_route(cfg: Configuration) -> Route:
-    return Route("eigen", lambda size, material, walls, rtol: eigen_solve(cfg, size, material, walls, rtol))
+    return Route("eigen", lambda size, material, walls, rtol: eigen_solve(cfg, size, material, walls, rtol),
+                 interpolate=True)

@@ -184,7 +184,8 @@ class Chute(Configuration):
     def routes(self, material: Material, walls: Walls) -> tuple[Route, ...]:
         if not material.law.affine:
             return (eigen_route(self),)
-        return (Route("closed", self.closed, self.closed_many), Route("mpmath", self.mpmath), eigen_route(self))
+        return (Route("closed", self.closed, self.closed_many, interpolate=True), Route("mpmath", self.mpmath),
+                eigen_route(self))
 
     def methods(self) -> tuple[str, ...]:
         return ("closed", "mpmath", "eigen")

@@ -33,6 +33,10 @@ CUT_DECAY = 40.0
 ELEMENTS = 3
 ORDERS = (20, 28)
 _MP_DIGITS = 30
+MPMATH_MAX = 1e4
+"""size/A beyond which the mpmath closed forms are not tried: their series stop
+converging at 30 digits near there (measured: shear-gravity at 1e4 took 68 s,
+both fail from 1e4 to 3e4) -- the route says so at once instead."""
 
 
 class SemiInfinite(Configuration):
@@ -93,7 +97,7 @@ class SemiInfinite(Configuration):
         for _ in range(10):
             U = self.cut(size, material, guess)
             pv = two_orders(make, Mesh(self.edges(size, material, U), ORDERS[0]), *ORDERS,
-                            truncation=math.exp(-2 * CUT_DECAY) * guess)
+                            truncation=math.exp(-2 * CUT_DECAY) * guess, upper=guess)
             if pv.value <= guess:  # the cut was made for an excess at least as large: long enough
                 return Solve(pv.value, pv.error, "spectral", pv.unknowns)
             guess = 1.05 * pv.value
@@ -101,6 +105,9 @@ class SemiInfinite(Configuration):
 
     def mpmath(self, size: float, material: Material, walls: Walls, rtol: float, dps: int = _MP_DIGITS) -> Solve:
         """The thesis' closed form in mpmath at ``dps`` digits, rooted next to the spectral root."""
+        if size / material.A > MPMATH_MAX:
+            raise ConvergenceError(f"the mpmath closed form of {self.name} is limited to {self.size_symbol}/A <= "
+                                   f"{MPMATH_MAX:g} (beyond, its series do not converge at {dps} digits)")
         try:
             start = self.spectral(size, material, walls, 1e-6)
             e0, err0 = start.excess, start.error
@@ -113,7 +120,7 @@ class SemiInfinite(Configuration):
     def routes(self, material: Material, walls: Walls) -> tuple[Route, ...]:
         if walls.outer is not None or not material.law.affine:
             return (eigen_route(self),)
-        return (Route("spectral", self.spectral), Route("mpmath", self.mpmath), eigen_route(self))
+        return (Route("spectral", self.spectral, interpolate=True), Route("mpmath", self.mpmath), eigen_route(self))
 
     def methods(self) -> tuple[str, ...]:
         return ("spectral", "mpmath", "eigen")

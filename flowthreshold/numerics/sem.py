@@ -497,3 +497,97 @@ def nodeless(g: np.ndarray, tol: float = 1e-6) -> bool:
     """Whether g (max |g| = 1) has no sign change beyond ``tol`` of its maximum:
     the ground state of a Sturm-Liouville problem has no interior zero."""
     return bool(np.all(g >= -tol) or np.all(g <= tol))
+
+
+def lowest_standard(form: Form) -> Eigen:
+    """The lowest eigenpair through the standard symmetric form M^-1/2 a M^-1/2
+    (LAPACK dsyevr, the lowest eigenvalue only) -- the fast path for meshes without
+    strongly graded elements and with a positive weight at every free node; the
+    eigenvalue is the vector's Rayleigh quotient, as always."""
+    from scipy.linalg import lapack
+
+    M = form.mass()
+    if not np.all(M > 0):
+        return lowest(form, k=1, polish=False)
+    s = 1.0 / np.sqrt(M)
+    B = form.dense() * s[:, None] * s[None, :]
+    w, z, _, _, info = lapack.dsyevr(B, compute_v=1, range="I", il=1, iu=1, abstol=0.0)
+    if info != 0 or not np.isfinite(w[0]):
+        return lowest(form, k=1, polish=False)
+    g = form.full(s * z[:, 0])
+    value, scale = form.quotient(g)
+    return Eigen(value, scale, _normalise(g), (), form.unknowns)
+
+
+def lowest_near(form: Form, mu0: float, start: np.ndarray | None = None, steps: int = 4) -> Eigen:
+    """The lowest eigenpair by inverse iteration with the shift just below a close
+    estimate ``mu0`` (the coarser solve of the same mesh): the Cholesky factor of
+    a - s m exists only when s is below the lowest eigenvalue, and the iteration
+    then contracts by (mu_1 - s)/(mu_2 - s) ~ 1e-6 a step.  Falls back to
+    :func:`lowest` when the shift is not below it."""
+    from scipy.linalg import lapack
+
+    M = form.mass()
+    s = mu0 - 1e-6 * abs(mu0)
+    c, info = lapack.dpotrf(form.dense(s), lower=1)
+    if info != 0:
+        return lowest(form, k=1, polish=False)
+    x = np.ones(form.unknowns) if start is None else start
+    for _ in range(steps):
+        x, info = lapack.dpotrs(c, M * x, lower=1)
+        if info != 0 or not np.all(np.isfinite(x)):
+            return lowest(form, k=1, polish=False)
+        x = x / np.max(np.abs(x))
+    g = form.full(x)
+    value, scale = form.quotient(g)
+    if not value >= s:  # below the shift: not the lowest eigenpair (cannot happen for an SPD shift)
+        return lowest(form, k=1, polish=False)
+    return Eigen(value, scale, _normalise(g), (), form.unknowns)
+
+
+def lowest_inverse(form: Form, upper: float, tol_bracket: float = 0.1, steps: int = 10) -> Eigen:
+    """The lowest eigenpair of a positive definite pencil by shifted inverse
+    iteration, without an eigensolver: the Cholesky factor of a - s m exists only
+    for s below the lowest eigenvalue, so bisection between 0 and ``upper`` (any
+    value above it; doubled until it is) brackets it to ``tol_bracket`` of itself,
+    and inverse iteration from the lower end then contracts by
+    (mu_1 - s)/(mu_2 - s) a step.  Falls back to :func:`lowest_standard` when the
+    pencil is not positive definite."""
+    from scipy.linalg import lapack
+
+    A = form.dense()
+    M = form.mass()
+    idx = np.diag_indices(A.shape[0])
+    diag = A[idx].copy()
+
+    def chol(s):
+        A[idx] = diag - s * M
+        c, info = lapack.dpotrf(A, lower=1)
+        return c if info == 0 else None
+
+    c_lo = chol(0.0)
+    if c_lo is None or not upper > 0:
+        A[idx] = diag
+        return lowest_standard(form)
+    lo, hi = 0.0, upper
+    for _ in range(60):  # make sure hi is above the lowest eigenvalue
+        if chol(hi) is None:
+            break
+        lo, hi = hi, 2.0 * hi
+    while hi - lo > tol_bracket * hi:
+        mid = 0.5 * (lo + hi)
+        c = chol(mid)
+        if c is None:
+            hi = mid
+        else:
+            lo, c_lo = mid, c
+    x = np.ones(form.unknowns)
+    for _ in range(steps):
+        x, info = lapack.dpotrs(c_lo, M * x, lower=1)
+        if info != 0 or not np.all(np.isfinite(x)):
+            A[idx] = diag
+            return lowest_standard(form)
+        x = x / np.max(np.abs(x))
+    g = form.full(x)
+    value, scale = form.quotient(g)
+    return Eigen(value, scale, _normalise(g), (), form.unknowns)

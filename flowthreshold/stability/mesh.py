@@ -206,7 +206,7 @@ def design(problem: StabilityProblem, pr: Probe, lam_ref: float, order: int, wei
     li = np.nonzero(live)[0]
     live_span = (float(xs[li[0]]), float(xs[li[-1]])) if li.size else core_span
     edges = _walk(a, end, xs, env, problem.breakpoints, 1e-12 * length)
-    mesh = _resolve_field(problem, Mesh(edges, order), xs, Ds, ell, lam_ref, weight_tol)
+    mesh = _resolve_field(problem, Mesh(edges, order), xs, Ds, ell, lam_ref, weight_tol, Ss)
     return Design(mesh, cut, cut_decay, core_span, live_span, xs, ell)
 
 
@@ -248,10 +248,12 @@ def _check_matrix(order: int) -> np.ndarray:
 
 
 def _resolve_field(problem: StabilityProblem, mesh: Mesh, xs: np.ndarray, D: np.ndarray, ell: np.ndarray,
-                   lam_ref: float, tol: float) -> Mesh:
+                   lam_ref: float, tol: float, probe_S: np.ndarray | None = None) -> Mesh:
     """Bisect elements until the degree-N interpolant of S is within ``tol`` of
-    the scale of S at the midpoints between nodes, weighted by exp(-2 D), or
-    until an element is H_MIN of the mode's local length."""
+    the scale of S -- at the midpoints between its nodes and at every probe
+    sample inside it (a feature narrower than the node spacing is seen by the
+    probe) -- weighted by exp(-2 D), or until an element is H_MIN of the mode's
+    local length."""
     C = _check_matrix(mesh.order)
     r = rule(mesh.order)
     mid_ref = 0.5 * (r.x[1:] + r.x[:-1])
@@ -263,6 +265,13 @@ def _resolve_field(problem: StabilityProblem, mesh: Mesh, xs: np.ndarray, D: np.
         xm = e0[:, None] + half[:, None] * (mid_ref[None, :] + 1.0)
         Sm = problem.source(xm)
         err = np.max(np.abs(Sm - Sn @ C.T), axis=1)
+        if probe_S is not None:  # the interpolant at the probe's own samples
+            k = np.clip(np.searchsorted(mesh.edges, xs, side="right") - 1, 0, mesh.elements - 1)
+            xi = (xs - e0[k]) / half[k] - 1.0
+            coef = Sn @ r.to_legendre.T  # (E, N+1) Legendre coefficients per element
+            P = _legendre(mesh.order, np.clip(xi, -1.0, 1.0))  # (N+1, m)
+            interp = np.einsum("mk,km->m", coef[k], P)
+            np.maximum.at(err, k, np.abs(interp - probe_S))
         scale = max(float(np.max(np.abs(Sn))), abs(lam_ref), problem.material.A ** 2 / (mesh.edges[-1] - mesh.edges[0]) ** 2)
         centres = e0 + half
         amp = np.exp(-2.0 * np.interp(centres, xs, D))

@@ -359,42 +359,53 @@ def monotone_threshold(family: Family, bracket: tuple[float, float], start: floa
     distance) until lambda changes sign, then Newton in the bracket.  Raises
     NoThresholdError when lambda keeps its sign up to an end of ``bracket``."""
     lo, hi = bracket
+    coarse = min(1e-6, 100 * rtol)
+
+    def lam_at(q):
+        try:
+            return _lam(family, q, coarse)
+        except InputError as exc:  # the field near an end of the bracket is beyond the mesh's reach
+            raise ConvergenceError(f"the growth rate at {family.name}={q:.6g} could not be resolved ({exc})") from None
+
     p = min(max(start, lo + 1e-3 * (hi - lo)), hi)
-    lam, _, slope, _ = _lam(family, p, min(1e-6, 100 * rtol))
+    lam, _, slope, _ = lam_at(p)
     a, fa, b, fb = None, None, None, None
     if lam < 0:
         a, fa = p, lam
+        # up towards hi, the remaining distance shrinking tenfold a step (the field may be stiff
+        # near hi: a Jop source near mu_2), until the growth rate turns positive or hi is reached
+        q = p
+        for _ in range(40):
+            d = hi - q  # a Newton step, but at least half and at most 90 % of what is left
+            q = q + min(max(2.0 * abs(fa / slope) if slope > 0 else d, 0.5 * d), 0.9 * d)
+            if hi - q <= 1e-9 * (hi - lo):
+                q = hi
+            lq, _, sq, _ = lam_at(q)
+            if lq >= 0:
+                b, fb = q, lq
+                break
+            a, fa, slope = q, lq, sq
+            if q >= hi:
+                raise NoThresholdError(f"the growth rate stays negative up to {family.name}={hi:.6g} "
+                                       f"(lambda = {lq:.4g} there): no threshold in the law's range",
+                                       "never", lq, hi)
     else:
         b, fb = p, lam
     step = abs(lam / slope) if slope > 0 else 0.1 * (hi - lo)
     for _ in range(60):
         if a is not None and b is not None:
             break
-        if b is None:  # still no flow: go up, approaching hi geometrically (the field may be stiff there)
-            q = min(a + max(2.0 * step, 0.05 * (a - lo + 1e-12)), a + 0.5 * (hi - a))
-            if hi - q <= 1e-9 * (hi - lo):
-                q = hi
-            lq, _, sq, _ = _lam(family, q, min(1e-6, 100 * rtol))
-            if lq >= 0:
-                b, fb = q, lq
-            elif q >= hi:
-                raise NoThresholdError(f"the growth rate stays negative up to {family.name}={q:.6g} "
-                                       f"(lambda = {lq:.4g} there): no threshold in the law's range",
-                                       "never", lq, q)
-            else:
-                a, fa = q, lq
-                step = max(2.0 * step, abs(lq / sq) if sq > 0 else step)
-        else:  # flows: go down
-            q = max(b - max(2.0 * step, 0.05 * (b - lo)), lo)
-            lq, _, sq, _ = _lam(family, q, min(1e-6, 100 * rtol))
-            if lq < 0:
-                a, fa = q, lq
-            elif q <= lo:
-                raise NoThresholdError(f"the growth rate is already >= 0 at {family.name}={q:.6g}: no threshold",
-                                       "flows", lq, q)
-            else:
-                b, fb = q, lq
-                step = max(2.0 * step, abs(lq / sq) if sq > 0 else step)
+        # flows at the start: go down
+        q = max(b - max(2.0 * step, 0.05 * (b - lo)), lo)
+        lq, _, sq, _ = lam_at(q)
+        if lq < 0:
+            a, fa = q, lq
+        elif q <= lo:
+            raise NoThresholdError(f"the growth rate is already >= 0 at {family.name}={q:.6g}: no threshold",
+                                   "flows", lq, q)
+        else:
+            b, fb = q, lq
+            step = max(2.0 * step, abs(lq / sq) if sq > 0 else step)
     value, err, slope, res = _refine(family, a, b, fa, fb, rtol)
     msg = f"Newton on the growth rate from {start:.6g}; {res.message}"
     return ParameterThreshold(family.name, value, err, (value,), slope, "newton", res.resolution, res.x,

@@ -1,0 +1,51 @@
+"""Chebyshev interpolation on an interval: nodes, coefficients, evaluation, and
+the tail of the coefficients as an error estimate (Trefethen, Approximation
+Theory and Approximation Practice, ch. 3, 8)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def nodes(n: int, a: float, b: float) -> np.ndarray:
+    """The n Chebyshev points of the second kind on [a, b], ascending (n >= 2;
+    the points for 2n - 1 contain those for n)."""
+    k = np.arange(n)
+    x = -np.cos(np.pi * k / (n - 1))
+    return 0.5 * (a + b) + 0.5 * (b - a) * x
+
+
+def coefficients(values: np.ndarray) -> np.ndarray:
+    """Chebyshev coefficients of the interpolant through values at :func:`nodes`
+    (a DCT-I by the real FFT of the even extension)."""
+    v = np.asarray(values, float)[::-1]  # ascending nodes are cos(pi k/(n-1)) reversed
+    n = v.size
+    ext = np.concatenate([v, v[-2:0:-1]])
+    c = np.fft.rfft(ext).real / (n - 1)
+    c[0] /= 2.0
+    c[n - 1] /= 2.0
+    return c[:n]
+
+
+def evaluate(c: np.ndarray, t: np.ndarray, a: float, b: float) -> np.ndarray:
+    """The Chebyshev series sum c_k T_k at t in [a, b] (Clenshaw's recurrence)."""
+    x = (2.0 * np.asarray(t, float) - (a + b)) / (b - a)
+    b1 = np.zeros_like(x)
+    b2 = np.zeros_like(x)
+    for ck in c[:0:-1]:
+        b1, b2 = 2.0 * x * b1 - b2 + ck, b1
+    return x * b1 - b2 + c[0]
+
+
+def tail(c: np.ndarray, k: int = 3) -> float:
+    """The size of the last ``k`` coefficients: for a function analytic around the
+    interval the coefficients fall geometrically, so the truncation error of the
+    interpolant is of that order (it is the error estimate's truncation part,
+    checked against direct solves between the nodes by the caller)."""
+    return float(np.sum(np.abs(c[-k:])))
+
+
+def lebesgue(n: int) -> float:
+    """A bound on the Lebesgue constant of n Chebyshev points: how much an error in
+    the node values can grow between them."""
+    return 1.0 + (2.0 / np.pi) * np.log(max(n, 2))

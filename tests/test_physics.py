@@ -1,0 +1,172 @@
+"""Scaling laws, limits, monotonicity and exact formulas (independent of the
+reference tables), and the planar-shear configuration added in 0.2."""
+
+import math
+
+import numpy as np
+import pytest
+
+import flowthreshold as ft
+from flowthreshold import configurations
+from flowthreshold.numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1
+
+CONFIGS = ("incline", "shear-gravity", "annular", "chute")
+
+
+@pytest.mark.parametrize("config", CONFIGS)
+@pytest.mark.parametrize("size", [3.0, 40.0, 700.0])
+def test_threshold_depends_on_size_over_A_only(config, size):
+    a = ft.threshold(config, size)
+    for k in (0.25, 3.0):
+        b = ft.threshold(config, size * k, ft.DISKS.with_overrides(A=ft.DISKS.A * k))
+        assert abs(a.excess - b.excess) <= a.error_estimate + b.error_estimate
+
+
+@pytest.mark.parametrize("config", CONFIGS)
+def test_monotone_decreasing_towards_mu_s(config):
+    L = ft.locus(config, np.geomspace(1, 1000, 25))
+    assert np.all(np.diff(L.excess) < 0) and np.all(L.excess > 0)
+    assert L.excess[-1] < 0.02 and L.thresholds[0] > 0.5
+
+
+@pytest.mark.parametrize("config,power", [("incline", -2.0), ("shear-gravity", -2 / 3), ("annular", -2 / 3),
+                                          ("chute", -2 / 3)])
+@pytest.mark.parametrize("bc", ["neumann", "dirichlet"])
+def test_large_size_power_law_and_airy_constant(config, power, bc):
+    if config == "incline":
+        bc = "dirichlet"  # a Neumann base has no size effect (below)
+    cfg = configurations.get(config)
+    sizes = np.array([1e3, 4e3])
+    e = np.array([ft.threshold(config, s, bc=bc).excess for s in sizes])
+    assert math.log(e[1] / e[0]) / math.log(sizes[1] / sizes[0]) == pytest.approx(power, abs=0.02)
+    ratio = e[1] / cfg.asymptotic(sizes[1], ft.DISKS, cfg.walls(bc))
+    assert ratio == pytest.approx(1.0, abs=0.03)  # corrections O(size^-2/3): ~1 % at 4e3
+
+
+def test_airy_zeros():
+    from scipy.special import ai_zeros
+
+    a, ap, _, _ = ai_zeros(1)
+    assert abs(a[0]) == pytest.approx(AIRY_AI_ZERO1, rel=1e-15)
+    assert abs(ap[0]) == pytest.approx(AIRY_AIP_ZERO1, rel=1e-15)
+
+
+def test_incline_closed_form():
+    r = ft.threshold("incline", 10.0)
+    assert r.excess == pytest.approx((math.pi / 2 * 0.9 / 10) ** 2, rel=1e-15)
+    assert r.theta_deg == pytest.approx(math.degrees(math.atan(r.threshold)), rel=1e-15)
+    assert ft.threshold("incline", 10.0, surface="dirichlet").excess == pytest.approx(4 * r.excess, rel=1e-15)
+    none = ft.threshold("incline", 10.0, bc="neumann")
+    assert none.excess == 0.0 and none.threshold == ft.DISKS.mu_s and "no size effect" in none.warnings[-1]
+
+
+def test_incline_jop_law_inverts_the_thesis_formula():
+    gb = ft.GLASS_BEADS
+    for H in (10.0, 1e3, 1e5):
+        e = ft.threshold("incline", H, gb).excess  # tan(theta) - mu_s, to full precision
+        dmu = gb.law.dmu
+        assert math.pi / 2 * gb.A * math.sqrt((dmu - e) / (dmu * e)) == pytest.approx(H, rel=1e-14)
+    assert ft.threshold("incline", 1e-3, gb).threshold < gb.law.mu_2
+
+
+@pytest.mark.parametrize("H", [1e3, 1e4, 1e5])
+def test_generic_solver_jop_incline_beyond_1e3(H):
+    """The Jop law through the generic solver at large depths, where mu_s + e formed
+    in double would lose digits (it is carried as the excess)."""
+    a = ft.threshold("incline", H, ft.GLASS_BEADS)
+    b = ft.threshold("incline", H, ft.GLASS_BEADS, method="eigen")
+    assert abs(a.excess - b.excess) * 3 <= b.error_estimate <= 1e-10 * b.excess
+
+
+def test_planar_shear():
+    """Planar shear (thesis section 3.2.2): Neumann walls give the ground state
+    g = const and no size effect; Dirichlet walls give g = sin(pi z/H) and
+    mu_w - mu_s = (pi A/H)^2 (derived here), checked by the generic solver."""
+    for H in (1.0, 10.0, 1e3):
+        n = ft.threshold("planar-shear", H)
+        assert n.excess == 0.0 and n.threshold == ft.DISKS.mu_s
+        d = ft.threshold("planar-shear", H, bc="dirichlet")
+        assert d.excess == pytest.approx((math.pi * 0.9 / H) ** 2, rel=1e-15)
+        e = ft.threshold("planar-shear", H, bc="dirichlet", method="eigen")
+        assert abs(e.excess - d.excess) * 3 <= e.error_estimate
+        assert ft.threshold("planar-shear", H, bc="neumann", method="eigen").excess == 0.0
+    j = ft.threshold("planar-shear", 10.0, ft.GLASS_BEADS, bc="dirichlet")
+    E = (math.pi * ft.GLASS_BEADS.A / 10.0) ** 2
+    assert float(ft.GLASS_BEADS.law.source_excess(j.excess)) == pytest.approx(E, rel=1e-14)
+    c = ft.critical_size("planar-shear", 0.3, bc="dirichlet")
+    assert c.size == pytest.approx(math.pi * 0.9 / math.sqrt(0.3 - 0.272), rel=1e-14)
+
+
+@pytest.mark.parametrize("config", [*CONFIGS, "planar-shear"])
+def test_critical_size_inverts_threshold(config):
+    bc = "dirichlet" if config == "planar-shear" else None
+    for mu in (0.30, 0.35, 0.45):
+        c = ft.critical_size(config, mu, bc=bc)
+        r = ft.threshold(config, c.size, bc=bc)
+        assert r.threshold == pytest.approx(mu, abs=1e-12)
+        assert c.error_estimate < 1e-9 * c.size
+
+
+def test_critical_size_incline_angle_and_no_size_effect():
+    c = ft.critical_size("incline", angle_deg=20.0)
+    assert c.mu_wall == pytest.approx(math.tan(math.radians(20.0)), rel=1e-15)
+    assert c.size == pytest.approx(math.pi / 2 * 0.9 / math.sqrt(c.mu_wall - 0.272), rel=1e-14)
+    n = ft.critical_size("incline", 0.3, bc="neumann")
+    assert n.size == 0.0 and n.warnings
+
+
+def test_finite_cells_are_close_to_the_unbounded_ones():
+    """The DEM cells: R_o = 2R moves the annular threshold by ~3e-9 at R = 26, a
+    depth of 60 moves shear-gravity by < 1e-12 at l = 47; the far wall only adds
+    strength (Neumann: it can only lower lambda, i.e. raise the threshold)."""
+    a = ft.threshold("annular", 26.0)
+    b = ft.threshold("annular", 26.0, outer_radius=52.0)
+    assert 0 < a.excess - b.excess < 1e-8 or 0 < b.excess - a.excess < 1e-8
+    c = ft.threshold("shear-gravity", 47.0)
+    d = ft.threshold("shear-gravity", 47.0, depth=60.0)
+    assert abs(c.excess - d.excess) < 1e-12 + c.error_estimate + d.error_estimate
+
+
+def test_disks_warning_above_the_validated_range():
+    r = ft.threshold("annular", 1.0)
+    assert r.threshold > 0.5 and r.warnings and "0.5" in r.warnings[0]
+    assert not ft.threshold("annular", 50.0).warnings
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, math.nan, math.inf, "x", True])
+def test_bad_sizes_raise_input_error(bad):
+    with pytest.raises(ft.InputError, match="W"):
+        ft.threshold("chute", bad)
+
+
+def test_bad_names_list_the_allowed_values():
+    with pytest.raises(ft.InputError, match="allowed: neumann, dirichlet"):
+        ft.threshold("chute", 3, bc="robin")
+    with pytest.raises(ft.InputError, match="mu_s"):
+        ft.DISKS.with_overrides(mu_s=-0.1)
+    with pytest.raises(ft.InputError, match="mu_wall"):
+        ft.critical_size("annular", 0.2)
+    with pytest.raises(ft.InputError, match="mu_wall=0.7 .*0.3819 < mu_wall < 0.6435"):
+        ft.critical_size("incline", 0.7, ft.GLASS_BEADS)
+    with pytest.raises(ft.InputError, match="outer_radius applies to annular only"):
+        ft.threshold("chute", 10, outer_radius=20)
+    with pytest.raises(ft.InputError, match="outer_radius=5 is out of range"):
+        ft.threshold("annular", 10, outer_radius=5)
+
+
+def test_results_are_immutable():
+    r = ft.threshold("chute", 20)
+    with pytest.raises(AttributeError):
+        r.threshold = 1.0  # type: ignore[misc]
+    with pytest.raises(ValueError):
+        ft.locus("chute", [10, 20]).thresholds[0] = 1.0
+
+
+def test_laws_are_objects():
+    lin, jop = ft.DISKS.law, ft.GLASS_BEADS.law
+    assert lin.affine and not jop.affine
+    e = np.array([1e-12, 0.1])
+    assert np.allclose(jop.source_excess(e), jop.source(jop.mu_s + e), rtol=1e-3)
+    assert jop.source_excess(1e-12) == pytest.approx(1e-12 * jop.dmu / (jop.dmu - 1e-12), rel=1e-15)
+    assert jop.excess_for_source(float(jop.source_excess(0.05))) == pytest.approx(0.05, rel=1e-14)
+    assert float(lin.local_fluidity(0.4)) == pytest.approx((0.4 - 0.272) / (1.168 * 0.4), rel=1e-15)
