@@ -138,8 +138,8 @@ def test_the_suite_runs_against_the_installed_package():
     dist = next(d for d in distributions(name="flowthreshold") if str(d._path).endswith(".dist-info"))  # type: ignore[attr-defined]
     direct = dist.read_text("direct_url.json")
     editable = bool(direct and json.loads(direct).get("dir_info", {}).get("editable"))
-    repo = Path(__file__).resolve().parent.parent
-    inside_repo = repo in Path(ft.__file__).resolve().parents
-    assert inside_repo == editable, (ft.__file__, editable)
+    source = (Path(__file__).resolve().parent.parent / "flowthreshold").resolve()
+    from_source = Path(ft.__file__).resolve().parent == source
+    assert from_source == editable, (ft.__file__, editable)
     assert (Path(ft.__file__).parent / "data" / "bench_references.csv").exists()
     assert (Path(ft.__file__).parent / "py.typed").exists()

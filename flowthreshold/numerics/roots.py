@@ -38,7 +38,9 @@ def brent(f: Callable[[float], float], a: float, b: float, fa: float | None = No
             fa, fb, fc = fb, fc, fb
         tol = 2 * EPS * abs(b) + 0.5 * (xtol + rtol * abs(b))
         m = 0.5 * (c - b)
-        if abs(m) <= tol or fb == 0:
+        if fb == 0:  # an exact zero: the root's uncertainty is f's own (the caller's estimate)
+            return b, 0.0
+        if abs(m) <= tol:
             return b, abs(c - b)
         if abs(e) >= tol and abs(fa) > abs(fb):
             s = fb / fa
