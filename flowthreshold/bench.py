@@ -143,7 +143,7 @@ def cheb_competitor(name: str, size: float, material: Material = DISKS, n: int =
     L = material.A**2 * (Dx @ Dx + (np.diag(prob.m / (prob.origin + x)) @ Dx if prob.m else 0))
     L = L - material.mu_s * np.eye(n + 1)
     F = np.diag(np.asarray(prob.field(x), float))
-    for row, bc in ((0, prob.bc_left), (n, prob.bc_right)):  # x[0] = a, x[n] = b
+    for row, bc in ((0, prob.left), (n, prob.right)):  # x[0] = a, x[n] = b
         L[row] = Dx[row] if bc.kind == "neumann" else np.eye(n + 1)[row]
         F[row] = 0.0
     vals = sla.eig(L, -F, right=False)
@@ -174,6 +174,14 @@ def airy_competitor(size: float, material: Material = DISKS) -> float:
     return brentq(F, grid[k[0]], grid[k[0] + 1], xtol=1e-16, rtol=8.9e-16) - mu_s
 
 
+def _mp(cfg, size: float, walls, dps: int) -> Callable[[], float]:
+    return lambda: cfg.mpmath(size, DISKS, walls, 1e-12, dps=dps).excess
+
+
+def _route(route, size: float, walls, rtol: float) -> Callable[[], float]:
+    return lambda: route.solve(size, DISKS, walls, rtol).excess
+
+
 def _methods(name: str, size: float) -> list[tuple[str, Callable[[], float]]]:
     from .thresholds import threshold
 
@@ -183,11 +191,9 @@ def _methods(name: str, size: float) -> list[tuple[str, Callable[[], float]]]:
     for route in cfg.routes(DISKS, walls):
         if route.method == "mpmath":
             for dps in (15, 30):
-                out.append((f"mpmath {dps} digits",
-                            lambda dps=dps: cfg.mpmath(size, DISKS, walls, 1e-12, dps=dps).excess))  # type: ignore[attr-defined]
+                out.append((f"mpmath {dps} digits", _mp(cfg, size, walls, dps)))
         else:
-            rt = 1e-10 if route.method == "eigen" else 1e-12
-            out.append((route.method, lambda route=route, rt=rt: route.solve(size, DISKS, walls, rt).excess))
+            out.append((route.method, _route(route, size, walls, 1e-10 if route.method == "eigen" else 1e-12)))
     out.append(("competitor: Chebyshev N=40 + eig", lambda: cheb_competitor(name, size)))
     if isinstance(cfg, Chute):  # the chute's closed form by hand
         out.append(("competitor: airye + brentq", lambda: airy_competitor(size)))
@@ -230,8 +236,8 @@ def run_bench(names=None, sizes=BENCH_SIZES, timeout: float = 30.0, loci: bool =
     if loci:
         grid = np.geomspace(*LOCUS_GRID)
         for j, name in enumerate(names):
-            value, sec, _ = timed(lambda name=name: locus(name, grid), timeout * 10)
             L = locus(name, grid)
+            _, sec, _ = timed(_locus_time(locus, name, grid), timeout * 10)
             worst = float(np.nanmax(np.where(L.excess > 0, L.error_estimates / L.excess, 0.0)))
             comp = [r.seconds for r in rows if r.configuration == name and r.method.startswith("competitor: Cheb")
                     and r.seconds is not None and LOCUS_GRID[0] <= r.size <= LOCUS_GRID[1]]
@@ -240,6 +246,10 @@ def run_bench(names=None, sizes=BENCH_SIZES, timeout: float = 30.0, loci: bool =
             if progress:
                 progress(len(jobs) + j + 1, total)
     return Bench(tuple(rows), tuple(timings), machine())
+
+
+def _locus_time(locus, name: str, grid) -> Callable[[], float]:
+    return lambda: float(locus(name, grid).excess[0])
 
 
 def machine() -> str:
@@ -305,7 +315,8 @@ def plot(bench: Bench, path: str, out=None) -> None:
     for ax, name in zip(flat, names, strict=False):
         for k, m in enumerate(methods):
             pts = [(r.seconds, max(r.relative_error, 1e-17)) for r in bench.rows
-                   if r.configuration == name and r.method == m and r.seconds is not None]
+                   if r.configuration == name and r.method == m and r.seconds is not None
+                   and r.relative_error is not None]
             if pts:
                 tt, ee = zip(*pts, strict=True)
                 ax.loglog(tt, ee, markers[k % len(markers)], label=m, alpha=0.8)

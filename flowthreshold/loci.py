@@ -166,6 +166,7 @@ def compare(sizes: Sequence[float] | np.ndarray | None = None, material: Materia
     """The loci of several configurations on one size grid, each with its default
     walls or with ``bc`` at every wall; by default the four of the thesis' Fig. 3.6."""
     grid = size_grid() if sizes is None else np.atleast_1d(np.asarray(sizes, float))
+    cfgs: list[Configuration]
     if names is None:
         cfgs = [c for c in configurations.REGISTRY.values() if c.figure_36]
     else:

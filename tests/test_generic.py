@@ -41,7 +41,6 @@ CASES = {
                        {"material": ft.DISKS.with_overrides(A=0.1)}),
     "off-centre-bump": (lambda x: 0.2 + 0.1 * G(x, 30, 3), (0.0, 100.0), {}),
     "tanh-front": (lambda x: 0.3 + 0.05 * np.tanh((x - 5) / 0.01), (0.0, 10.0), {}),
-    "well-near-dirichlet": (lambda x: 0.2 + 0.4 * G(x, 1, 0.5), (0.0, INF), {"bc_left": "dirichlet"}),
     "pole-outside": (lambda x: 0.25 + 0.01 / x, (0.01, 20.0), {}),
     "coulomb-tail": (lambda x: 0.262 + 0.05 / (1 + x), (0.0, INF), {}),
     "spherical-gauss": (lambda r: 0.4 * G(r, 0, 7), (0.0, INF), {"geometry": "spherical"}),
@@ -104,11 +103,19 @@ def test_the_whole_user_domain_is_meshed():
     assert abs(r.peak - 1000.0) < 3 and r.domain_used[1] > 1000.0
 
 
-def test_no_bound_state_is_the_continuum_edge():
+@pytest.mark.parametrize("depth", [0.15, 0.4])
+def test_no_bound_state_is_the_continuum_edge(depth):
     """A well too weak (or too close to a Dirichlet wall) to bind on a semi-infinite
-    domain: the top of the spectrum is S(inf), said so."""
-    p = StabilityProblem(lambda x: 0.2 + 0.15 * G(x, 1, 0.5), (0.0, INF), bc_left="dirichlet")
-    r = ft.growth_rate(p)
+    domain: the top of the spectrum is S(inf), said so.  That there is no bound
+    state is proved here, not assumed: with V = -(mu - mu(inf)) and a Dirichlet
+    wall, Bargmann's bound says the number of bound states is below
+    int x |V| dx / A^2, which is < 1 for both wells (0.13 and 0.35 / 0.81)."""
+    from scipy.integrate import quad
+
+    bargmann = quad(lambda x: x * depth * G(x, 1, 0.5), 0, 20, epsabs=1e-14)[0] / A2
+    assert bargmann < 1
+    p = StabilityProblem(lambda x: 0.2 + depth * G(x, 1, 0.5), (0.0, INF), bc_left="dirichlet")
+    r = ft.growth_rate(p, rtol=1e-10)
     assert r.growth_rate == pytest.approx(0.2 - MU_S, abs=1e-15) and not r.bound
     assert "continuous spectrum" in r.message and r.error_estimate < 1e-10
 
@@ -257,6 +264,31 @@ def test_thresholds_with_hard_bracket_ends(field, domain, name, bracket):
     r = parameter_threshold(fam, bracket)
     at = ft.growth_rate(fam.problem(r.threshold), rtol=1e-12)
     assert abs(at.growth_rate) <= abs(r.slope) * r.error_estimate + at.error_estimate
+
+
+def test_non_affine_threshold_uniform_field_exact():
+    """mu = a^2 between two Dirichlet walls (quadratic in a, so the scan route):
+    the threshold is a^2 = mu_s + (pi A / L)^2 exactly."""
+    L = 15.0
+    fam = Family(lambda x, a: a * a + 0 * x, (0.0, L), "a", bc_left="dirichlet", bc_right="dirichlet")
+    r = parameter_threshold(fam, (0.1, 1.0))
+    exact = math.sqrt(MU_S + A2 * (math.pi / L) ** 2)
+    assert r.method == "scan"
+    assert abs(r.threshold - exact) * 3 <= r.error_estimate <= 1e-9 * exact
+
+
+def test_non_affine_threshold_step_height_exact():
+    """S = h^3 on [0, a), -s2 on (a, L], g'(0) = 0, g(L) = 0 (derived here): at
+    lambda = 0, k tan(k a) = q coth(q (L - a)) with A^2 k^2 = h^3, A^2 q^2 = s2."""
+    s2, a, L = 0.2, 5.0, 12.0
+    q = math.sqrt(s2 / A2)
+    k = brentq(lambda k: k * math.tan(k * a) - q / math.tanh(q * (L - a)), 1e-9, math.pi / (2 * a) - 1e-12,
+               xtol=1e-17, rtol=1e-15)
+    exact = (A2 * k * k) ** (1 / 3)
+    fam = Family(lambda x, h: np.where(x < a, MU_S + h**3, MU_S - s2), (0.0, L), "h", bc_right="dirichlet",
+                 breakpoints=(a,))
+    r = parameter_threshold(fam, (0.05, 0.6))
+    assert abs(r.threshold - exact) * 3 <= r.error_estimate <= 1e-9 * exact
 
 
 def test_no_threshold_is_reported_with_its_reason():

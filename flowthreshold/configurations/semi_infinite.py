@@ -83,7 +83,7 @@ class SemiInfinite(Configuration):
         sizes, where the potential grows like e^{2u} towards the cut)."""
         d = self.airy_length(size, material)
         if d < U / (ELEMENTS + 1):
-            return np.concatenate([[0.0], np.geomspace(d, U, ELEMENTS)])
+            return np.concatenate([[0.0], np.exp(np.linspace(math.log(d), math.log(U), ELEMENTS))])
         return np.linspace(0.0, U, 2 * ELEMENTS + 1)
 
     def spectral(self, size: float, material: Material, walls: Walls, rtol: float) -> Solve:
@@ -93,7 +93,9 @@ class SemiInfinite(Configuration):
             p, q, r = self.coefficients(mesh.element_nodes(), size, material)
             return Form(mesh, p, q, r, left, DIRICHLET)
 
-        guess = 1.3 * self.asymptotic(size, material, walls)
+        # above the excess at every size (measured ratio excess/asymptotic <= 2.7 at
+        # size/A = 1, <= 1.2 beyond 20), so that one pass usually suffices
+        guess = (1.3 + 2.0 * material.A / size) * self.asymptotic(size, material, walls)
         for _ in range(10):
             U = self.cut(size, material, guess)
             pv = two_orders(make, Mesh(self.edges(size, material, U), ORDERS[0]), *ORDERS,

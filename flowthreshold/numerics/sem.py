@@ -47,6 +47,7 @@ class Rule:
     w: np.ndarray
     D: np.ndarray
     to_legendre: np.ndarray
+    DT: np.ndarray
 
 
 def _legendre(N: int, x: np.ndarray) -> np.ndarray:
@@ -84,9 +85,26 @@ def rule(N: int) -> Rule:
     np.fill_diagonal(D, 0.0)
     np.fill_diagonal(D, -D.sum(axis=1))  # exact zero row sums: constants differentiate to 0
     to_leg = np.linalg.inv(P.T)
-    for a in (x, w, D, to_leg):
+    DT = np.ascontiguousarray(D.T)
+    for a in (x, w, D, to_leg, DT):
         a.setflags(write=False)
-    return Rule(N, x, w, D, to_leg)
+    return Rule(N, x, w, D, to_leg, DT)
+
+
+@lru_cache(maxsize=64)
+def integration_matrix(N: int) -> np.ndarray:
+    """(N+1, N+1) matrix Q with (Q f)_i = int_{-1}^{x_i} f for the degree-N
+    interpolant of nodal values f at the LGL points (exact for polynomials: through
+    Legendre coefficients, int P_k = (P_{k+1} - P_{k-1}) / (2k + 1))."""
+    R = rule(N)
+    P = _legendre(N + 1, R.x)  # P_0 .. P_{N+1} at the nodes
+    anti = np.zeros((N + 1, N + 1))  # column k: int_{-1}^{x} P_k at the nodes
+    anti[:, 0] = R.x + 1.0
+    for k in range(1, N + 1):
+        anti[:, k] = (P[k + 1] - P[k - 1]) / (2 * k + 1)
+    Q = anti @ R.to_legendre
+    Q.setflags(write=False)
+    return Q
 
 
 @dataclass(frozen=True)
@@ -97,12 +115,14 @@ class Mesh:
     order: int
 
     def __post_init__(self) -> None:
-        e = np.asarray(self.edges, float)
-        if e.ndim != 1 or e.size < 2 or not np.all(np.diff(e) > 0) or not np.all(np.isfinite(e)):
+        e = np.array(self.edges, float)
+        half = 0.5 * np.diff(e)
+        if e.ndim != 1 or e.size < 2 or not (half > 0).all() or not np.isfinite(e).all():
             raise ValueError("mesh edges must be finite and strictly increasing")
-        e = e.copy()
         e.setflags(write=False)
+        half.setflags(write=False)
         object.__setattr__(self, "edges", e)
+        object.__setattr__(self, "_half", half)
 
     @property
     def elements(self) -> int:
@@ -115,7 +135,7 @@ class Mesh:
 
     @property
     def half(self) -> np.ndarray:
-        return 0.5 * np.diff(self.edges)
+        return self._half  # type: ignore[attr-defined]
 
     def element_nodes(self) -> np.ndarray:
         """(E, N+1) physical coordinates of every element's LGL points."""
@@ -143,12 +163,30 @@ class Mesh:
         out[self.index()] = self.element_nodes()
         return out
 
+    def integral(self, f: np.ndarray) -> float:
+        """int f over the mesh for f on :meth:`element_nodes` (E, N+1), LGL quadrature."""
+        return float(np.sum(rule(self.order).w[None, :] * self.half[:, None] * f))
+
+    def cumulative(self, f: np.ndarray) -> np.ndarray:
+        """(E, N+1) values of int_{a}^{x} f at every element node, for f on
+        :meth:`element_nodes` (exact for the piecewise interpolant)."""
+        Q = integration_matrix(self.order)
+        inner = (f @ Q.T) * self.half[:, None]
+        start = np.concatenate([[0.0], np.cumsum(inner[:, -1])[:-1]])
+        return inner + start[:, None]
+
     def grading(self) -> float:
         """Domain length over the smallest element."""
         return float((self.edges[-1] - self.edges[0]) / np.min(np.diff(self.edges)))
 
     def with_order(self, order: int) -> Mesh:
-        return Mesh(self.edges, order)
+        if order == self.order:
+            return self
+        m = object.__new__(Mesh)  # the same (validated) edges
+        object.__setattr__(m, "edges", self.edges)
+        object.__setattr__(m, "order", order)
+        object.__setattr__(m, "_half", self._half)  # type: ignore[attr-defined]
+        return m
 
     def split(self, which) -> Mesh:
         """Bisect the elements whose indices are in ``which``."""
@@ -187,7 +225,7 @@ class Form:
         self.q = np.broadcast_to(np.asarray(q, float), shape)
         self.r = np.broadcast_to(np.asarray(r, float), shape)
         for name, arr in (("p", self.p), ("q", self.q), ("r", self.r)):
-            if not np.all(np.isfinite(arr)):
+            if not np.isfinite(arr).all():
                 raise ConvergenceError(f"a coefficient ({name}) of the discretised problem is not finite")
         h = mesh.half
         self.h = h
@@ -196,7 +234,7 @@ class Form:
         wq = R.w[None, :] * h[:, None]  # quadrature weights, physical
         self.wq = wq
         # element stiffness blocks: (2/h) D^T diag(w p) D  (D on [-1, 1], so d/dx = D / h)
-        self.Ke = np.einsum("ji,ej,jk->eik", R.D, R.w[None, :] * self.p / h[:, None], R.D)
+        self.Ke = (R.DT[None, :, :] * (R.w[None, :] * self.p / h[:, None])[:, None, :]) @ R.D
         self.qd = np.bincount(self.idx.ravel(), weights=(wq * self.q).ravel(), minlength=n)
         self.qabs = np.bincount(self.idx.ravel(), weights=np.abs(wq * self.q).ravel(), minlength=n)
         self.rd = np.bincount(self.idx.ravel(), weights=(wq * self.r).ravel(), minlength=n)
@@ -215,31 +253,52 @@ class Form:
     def unknowns(self) -> int:
         return int(self.free.size)
 
+    def _stiffness_dense(self) -> np.ndarray:
+        """The assembled stiffness on all nodes (cached; copied by the callers)."""
+        K = getattr(self, "_Kd", None)
+        if K is None:
+            n, N = self.mesh.size, self.mesh.order
+            K = np.zeros((n, n))
+            for e in range(self.mesh.elements):
+                s = slice(e * N, e * N + N + 1)
+                K[s, s] += self.Ke[e]
+            self._Kd = K
+        return K
+
+    def _stiffness_banded(self) -> np.ndarray:
+        """The assembled stiffness in lower banded storage on all nodes (cached)."""
+        K = getattr(self, "_Kb", None)
+        if K is None:
+            n, N = self.mesh.size, self.mesh.order
+            K = np.zeros((N + 1, n))
+            for d in range(N + 1):  # diagonal d below the main one
+                i = np.arange(N + 1 - d)
+                vals = self.Ke[:, i + d, i]  # (E, N+1-d): A[e*N + i + d, e*N + i]
+                cols = self.idx[:, : N + 1 - d]
+                np.add.at(K[d], cols.ravel(), vals.ravel())
+            self._Kb = K
+        return K
+
     def dense(self, shift: float = 0.0, weight_shift: np.ndarray | None = None) -> np.ndarray:
         """a - shift m (plus diag(weight_shift) if given) on the free nodes."""
         n = self.mesh.size
-        N = self.mesh.order
-        A = np.zeros((n, n))
-        for e in range(self.mesh.elements):
-            s = slice(e * N, e * N + N + 1)
-            A[s, s] += self.Ke[e]
+        A = self._stiffness_dense().copy()
         d = self.qd + self.bd - shift * self.rd
         if weight_shift is not None:
             d = d + weight_shift
         A[np.diag_indices(n)] += d
         f = self.free
-        return A[np.ix_(f, f)] if f.size < n else A
+        if f.size == n:
+            return A
+        start = 1 if self.left.dirichlet else 0
+        stop = n - 1 if self.right.dirichlet else n
+        return A[start:stop, start:stop].copy()
 
     def banded(self, shift: float = 0.0, weight_shift: np.ndarray | None = None) -> np.ndarray:
         """a - shift m in LAPACK lower banded storage (N + 1, n_free): ab[i - j, j] = A[i, j]."""
         n = self.mesh.size
         N = self.mesh.order
-        ab = np.zeros((N + 1, n))
-        for d in range(N + 1):  # diagonal d below the main one
-            i = np.arange(N + 1 - d)
-            vals = self.Ke[:, i + d, i]  # (E, N+1-d): A[e*N + i + d, e*N + i]
-            cols = self.idx[:, : N + 1 - d]
-            np.add.at(ab[d], cols.ravel(), vals.ravel())
+        ab = self._stiffness_banded().copy()
         diag = self.qd + self.bd - shift * self.rd
         if weight_shift is not None:
             diag = diag + weight_shift
@@ -427,15 +486,8 @@ def _lowest_banded(form: Form, k: int, block: int = 3, maxit: int = 500) -> Eige
         raise ConvergenceError("could not bracket the lowest eigenvalue (no shift below it was found)")
     hi, _ = form.quotient(form.full(np.ones(n)))  # any vector's quotient is above the lowest eigenvalue
     floor = 1e-12 * max(hi - lo, 1e-300)
-    for _ in range(200):  # to 1e-4 of the eigenvalue itself: inverse iteration then contracts fast
-        if hi - lo <= 1e-4 * abs(hi) + floor:
-            break
-        mid = 0.5 * (lo + hi)
-        c = chol(mid)
-        if c is None:
-            hi = mid
-        else:
-            lo, c_lo = mid, c
+    # to 1e-4 of the eigenvalue itself: inverse iteration then contracts fast
+    lo, c_lo, hi = _bisect_shift(chol, lo, c_lo, hi, lambda lo, hi: hi - lo <= 1e-4 * abs(hi) + floor)
     x = form.mesh.nodes()[f]
     t = (x - x.min()) / max(float(np.ptp(x)), 1e-300) * 2.0 - 1.0
     X = np.stack([t**j for j in range(m)], axis=1)
@@ -483,6 +535,22 @@ def _lowest_banded(form: Form, k: int, block: int = 3, maxit: int = 500) -> Eige
     value, scale, g = best
     others = tuple(float(v) for v in ritz[1:k])
     return Eigen(value, scale, _normalise(g), tuple(max(o, value) for o in others), n)
+
+
+def _bisect_shift(chol, lo: float, c_lo, hi: float, done) -> tuple:
+    """Bisect [lo, hi] around the lowest eigenvalue with the Cholesky oracle
+    (``chol(s)`` is a factor when s is below it, else None) until ``done(lo, hi)``;
+    returns (lo, its factor, hi)."""
+    for _ in range(200):
+        if done(lo, hi):
+            break
+        mid = 0.5 * (lo + hi)
+        c = chol(mid)
+        if c is None:
+            hi = mid
+        else:
+            lo, c_lo = mid, c
+    return lo, c_lo, hi
 
 
 def _apply(form: Form, g: np.ndarray) -> np.ndarray:
@@ -571,16 +639,11 @@ def lowest_inverse(form: Form, upper: float, tol_bracket: float = 0.1, steps: in
         return lowest_standard(form)
     lo, hi = 0.0, upper
     for _ in range(60):  # make sure hi is above the lowest eigenvalue
-        if chol(hi) is None:
-            break
-        lo, hi = hi, 2.0 * hi
-    while hi - lo > tol_bracket * hi:
-        mid = 0.5 * (lo + hi)
-        c = chol(mid)
+        c = chol(hi)
         if c is None:
-            hi = mid
-        else:
-            lo, c_lo = mid, c
+            break
+        lo, c_lo, hi = hi, c, 2.0 * hi
+    lo, c_lo, hi = _bisect_shift(chol, lo, c_lo, hi, lambda lo, hi: hi - lo <= tol_bracket * hi)
     x = np.ones(form.unknowns)
     for _ in range(steps):
         x, info = lapack.dpotrs(c_lo, M * x, lower=1)

@@ -50,7 +50,7 @@ def _tokens(text: str) -> list[tuple[str, str, int]]:
             bad = text[pos:].lstrip()[:1]
             where = len(text) - len(text[pos:].lstrip())
             raise InputError(f"field expression: unexpected {bad!r} at position {where + 1}; allowed: {ALLOWED}")
-        kind = m.lastgroup
+        kind = str(m.lastgroup)
         out.append((kind, m.group(kind), m.start(kind)))
         pos = m.end()
     return out

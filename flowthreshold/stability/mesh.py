@@ -131,8 +131,8 @@ class Design:
 
 def pumping(problem: StabilityProblem) -> tuple[float, float]:
     """Robin coefficients that pump (g' = k g with k < 0 at the left end, k > 0 at the right), else 0."""
-    left = -problem.bc_left.k if problem.bc_left.kind == "robin" and problem.bc_left.k < 0 else 0.0
-    right = problem.bc_right.k if problem.bc_right.kind == "robin" and problem.bc_right.k > 0 else 0.0
+    left = -problem.left.k if problem.left.kind == "robin" and problem.left.k < 0 else 0.0
+    right = problem.right.k if problem.right.kind == "robin" and problem.right.k > 0 else 0.0
     return left, right
 
 
@@ -210,15 +210,64 @@ def design(problem: StabilityProblem, pr: Probe, lam_ref: float, order: int, wei
     return Design(mesh, cut, cut_decay, core_span, live_span, xs, ell)
 
 
+def design_flow(problem: StabilityProblem, pr: Probe, order: int, weight_tol: float) -> Design:
+    """The mesh for the steady flow above the threshold of ``problem``'s field.
+
+    The flow lives where S >= 0 and follows the local solution there, which
+    varies on the field's own scales; it departs from it in layers of the width
+    l = A / sqrt(|S|) at the ends and around each point where S changes sign (the
+    width there is the turning length (A^2 / |S'|)^(1/3)), and decays like the
+    lambda = 0 mode where S < 0.  Elements: l at each end and each sign change,
+    growing by GROWTH per unit length away from them, ELEMENT_LENGTHS local
+    lengths in the decaying region, the field resolved as in :func:`design`, and
+    an infinite end cut where the decay reaches CUT_DECAY."""
+    a, b = problem.domain
+    A = problem.material.A
+    x, S = pr.x, pr.S
+    core = S >= 0.0
+    if not core.any():
+        core[int(np.argmax(S))] = True
+    D = decay_distance(pr, 0.0, A, core)
+    ci = np.nonzero(core)[0]
+    core_span = (float(x[ci[0]]), float(x[ci[-1]]))
+    cut_decay, cut, end = math.inf, None, b
+    if problem.infinite:
+        beyond = np.nonzero((x > x[ci[-1]]) & (D >= CUT_DECAY))[0]
+        cut = float(x[int(beyond[0])]) if beyond.size else float(x[-1])
+        cut_decay = float(np.interp(cut, x, D))
+        end = cut
+    inside = x <= end
+    xs, Ss, Ds = x[inside], S[inside], D[inside]
+    length = end - a
+    ell = A / np.sqrt(np.abs(Ss) + (A / length) ** 2)
+    target = np.where(Ss < 0, np.where(Ds <= LIVE_DECAY, ELEMENT_LENGTHS * ell, np.inf), length)
+    seeds = [(a, float(ell[0])), (end, float(ell[-1]))]
+    flips = np.nonzero(np.signbit(Ss[:-1]) != np.signbit(Ss[1:]))[0]
+    for k in flips[:200]:
+        slope = abs(float(Ss[k + 1] - Ss[k])) / max(float(xs[k + 1] - xs[k]), 1e-300)
+        turn = (A * A / max(slope, 1e-300)) ** (1.0 / 3.0)
+        seeds.append((0.5 * float(xs[k] + xs[k + 1]), min(turn, length)))
+    for xc, h0 in seeds:
+        target = np.minimum(target, h0 + GROWTH * np.abs(xs - xc))
+    x0 = problem.singular
+    if x0 is not None:
+        target = np.minimum(target, np.maximum(0.5 * (xs - x0), H_MIN * length))
+    target = np.minimum(target, length)
+    env = _envelope(xs, target, GROWTH)
+    li = np.nonzero(Ds <= LIVE_DECAY)[0]
+    live_span = (float(xs[li[0]]), float(xs[li[-1]])) if li.size else core_span
+    edges = _walk(a, end, xs, env, problem.breakpoints, 1e-12 * length)
+    mesh = _resolve_field(problem, Mesh(edges, order), xs, Ds, ell, 0.0, weight_tol, Ss)
+    return Design(mesh, cut, cut_decay, core_span, live_span, xs, ell)
+
+
 def _envelope(x: np.ndarray, h: np.ndarray, slope: float) -> np.ndarray:
-    """The largest function <= h with |h'| <= slope (forward and backward sweeps)."""
-    out = h.astype(float).copy()
-    dx = np.diff(x)
-    for i in range(1, out.size):
-        out[i] = min(out[i], out[i - 1] + slope * dx[i - 1])
-    for i in range(out.size - 2, -1, -1):
-        out[i] = min(out[i], out[i + 1] + slope * dx[i])
-    return out
+    """The largest function <= h with |h'| <= slope: min_j h_j + slope |x - x_j|,
+    as running minima of h - slope x (from the left) and h + slope x (from the right)."""
+    h = np.asarray(h, float)
+    fwd = slope * x + np.minimum.accumulate(h - slope * x)
+    bwd = -slope * x + np.minimum.accumulate((h + slope * x)[::-1])[::-1]
+    return np.minimum(np.minimum(fwd, bwd), h)
 
 
 def _walk(a: float, end: float, x: np.ndarray, env: np.ndarray, breaks, hmin: float) -> np.ndarray:
@@ -278,9 +327,9 @@ def _resolve_field(problem: StabilityProblem, mesh: Mesh, xs: np.ndarray, D: np.
         lc = np.interp(centres, xs, ell)
         # the mode vanishes like the distance at a Dirichlet end: S matters there as g^2 does
         a0, b0 = problem.domain[0], mesh.edges[-1]
-        if problem.bc_left.kind == "dirichlet":
+        if problem.left.kind == "dirichlet":
             amp = amp * np.minimum(1.0, ((e0 + 2 * half - a0) / lc) ** 2)
-        if problem.bc_right.kind in ("dirichlet", "decay"):
+        if problem.right.kind in ("dirichlet", "decay"):
             amp = amp * np.minimum(1.0, ((b0 - e0) / lc) ** 2)
         hmin = H_MIN * lc
         bad = np.nonzero((err * amp > tol * scale) & (half > hmin))[0]

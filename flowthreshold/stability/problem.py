@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from dataclasses import field as dc_field
 
 import numpy as np
 
@@ -101,7 +102,7 @@ class StabilityProblem:
     singular_point: float | None = None
     excess: Callable[[np.ndarray], np.ndarray] | None = None
     origin: float = 0.0
-    m: int = field(init=False)
+    m: int = dc_field(init=False)
 
     def __post_init__(self) -> None:
         if not callable(self.field):
@@ -151,6 +152,16 @@ class StabilityProblem:
                                  f"{checks.fmt(a)}:{checks.fmt(b)}")
             bps.append(x)
         object.__setattr__(self, "breakpoints", tuple(sorted(set(bps))))
+
+    @property
+    def left(self) -> BC:
+        """The condition at the left end (validated: always a BC)."""
+        return self.bc_left  # type: ignore[return-value]
+
+    @property
+    def right(self) -> BC:
+        """The condition at the right end (validated: always a BC)."""
+        return self.bc_right  # type: ignore[return-value]
 
     @property
     def infinite(self) -> bool:

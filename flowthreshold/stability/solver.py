@@ -101,7 +101,7 @@ class EigenResult:
 def ends(problem: StabilityProblem, p_left: float, p_right: float, cut: bool) -> tuple[End, End]:
     """The sem ends of the growth-rate form: a(g,g) gains p(a) k_a g(a)^2 - p(b) k_b g(b)^2
     for Robin conditions g' = k g (derivative along +x at both ends)."""
-    bl, br = problem.bc_left, problem.bc_right
+    bl, br = problem.left, problem.right
     left = DIRICHLET if bl.kind == "dirichlet" else (End(robin=p_left * bl.k) if bl.kind == "robin" else NATURAL)
     if cut or br.kind in ("dirichlet", "decay"):
         right = DIRICHLET
@@ -304,14 +304,12 @@ def growth_rates(problems: list[StabilityProblem], rtol: float = 1e-8) -> list[E
     solved alone.  An item that cannot be computed is the exception it raised."""
     from ..errors import FlowThresholdError
 
-    out: list[EigenResult | Exception] = [None] * len(problems)  # type: ignore[list-item]
-    ends_solved = {}
+    out: list[EigenResult | Exception | None] = [None] * len(problems)
     meshes = []
     for i in {0, len(problems) - 1}:
         try:
-            r, frm = solve(problems[i], rtol)
-            out[i] = r
-            ends_solved[i] = r
+            first, frm = solve(problems[i], rtol)
+            out[i] = first
             if frm is not None:
                 meshes.append(frm.mesh.edges)
         except FlowThresholdError as exc:
@@ -326,12 +324,11 @@ def growth_rates(problems: list[StabilityProblem], rtol: float = 1e-8) -> list[E
         if out[i] is not None:
             continue
         try:
-            out[i] = _on_mesh(p, shared, rtol) if shared is not None else None
-            if out[i] is None:
-                out[i] = solve(p, rtol)[0]
+            on = _on_mesh(p, shared, rtol) if shared is not None else None
+            out[i] = on if on is not None else solve(p, rtol)[0]
         except FlowThresholdError as exc:
             out[i] = exc
-    return out
+    return [o for o in out if o is not None]
 
 
 def _on_mesh(problem: StabilityProblem, mesh: Mesh, rtol: float, over: float = 1.0) -> EigenResult | None:

@@ -395,7 +395,7 @@ def monotone_threshold(family: Family, bracket: tuple[float, float], start: floa
     for _ in range(60):
         if a is not None and b is not None:
             break
-        # flows at the start: go down
+        assert b is not None  # flows at the start: go down
         q = max(b - max(2.0 * step, 0.05 * (b - lo)), lo)
         lq, _, sq, _ = lam_at(q)
         if lq < 0:
@@ -406,6 +406,8 @@ def monotone_threshold(family: Family, bracket: tuple[float, float], start: floa
         else:
             b, fb = q, lq
             step = max(2.0 * step, abs(lq / sq) if sq > 0 else step)
+    if a is None or b is None or fa is None or fb is None:
+        raise ConvergenceError(f"could not bracket the threshold in {family.name}")
     value, err, slope, res = _refine(family, a, b, fa, fb, rtol)
     msg = f"Newton on the growth rate from {start:.6g}; {res.message}"
     return ParameterThreshold(family.name, value, err, (value,), slope, "newton", res.resolution, res.x,

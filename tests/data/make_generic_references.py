@@ -285,12 +285,16 @@ def top_eigenvalue(case, X=None):
     while flo < 0:
         lo = max(case.lam_up - 2 * (case.lam_up - lo), floor + (lo - floor) * mp.mpf("1e-4"))
         flo = F(lo)
-    hi, fhi = case.lam_up, th_up - t
-    for _ in range(400):  # Illinois, with bisection when a step leaves the bracket
+    return _illinois(F, lo, flo, case.lam_up, th_up - t, case.lam_span)
+
+
+def _illinois(F, lo, flo, hi, fhi, span):
+    """The root of F in [lo, hi] by Illinois, bisecting while the bracket is wider than span/10."""
+    for _ in range(400):
         if abs(hi - lo) <= mp.mpf(10) ** (-(DPS - 6)) * max(1, abs(hi)):
             break
         c = (lo * fhi - hi * flo) / (fhi - flo)
-        if not (min(lo, hi) < c < max(lo, hi)) or abs(hi - lo) > 0.1 * case.lam_span:
+        if not (min(lo, hi) < c < max(lo, hi)) or abs(hi - lo) > 0.1 * span:
             c = (lo + hi) / 2
         fc = F(c)
         if (fc > 0) == (flo > 0):
@@ -345,7 +349,7 @@ def cases():
     add("wall-exp", lambda x: 0.2 + 0.1 * (-(1000 - x) / 2).exp(), 0, 1000, right="dirichlet", lam_up="-0.0719",
         lam_span="0.0003", step=near(1000, 2, "0.5"), note="0.2+0.1exp(-(1000-x)/2) on 0:1000, Dirichlet at 1000")
     for tag, a1, A, up in (("two-wells", "0.1", "0.9", "-0.045"), ("two-wells-1e-2", "0.11", "0.9", "-0.035"),
-                           ("two-wells-A0.3", "0.1", "0.3", "-0.009"), ("two-wells-A0.1", "0.1", "0.1", "0.01")):
+                           ("two-wells-A0.3", "0.1", "0.3", "-0.009"), ("two-wells-A0.1", "0.1", "0.1", "0.028")):
         add(tag, lambda x, a1=a1: 0.2 + mp.mpf(a1) * gauss(x, 25, 2) + 0.1 * gauss(x, 55, 2), 0, 80, A=A,
             lam_up=up, lam_span="0.02", step=lambda x: mp.mpf("0.5"),
             note=f"0.2+{a1}exp(-((x-25)/2)^2)+0.1exp(-((x-55)/2)^2) on 0:80, A={A}")
@@ -353,10 +357,8 @@ def cases():
         step=lambda x: mp.mpf("0.5"), note="0.2+0.1exp(-((x-30)/3)^2) on 0:100")
     add("tanh-front", lambda x: mp.mpf("0.3") + mp.mpf("0.05") * ((x - 5) / mp.mpf("0.01")).tanh(), 0, 10,
         lam_up="0.052", lam_span="0.006", step=near(5, "0.01", "0.002"), note="0.3+0.05tanh((x-5)/0.01) on 0:10")
-    add("well-near-dirichlet", lambda x: 0.2 + mp.mpf("0.4") * gauss(x, 1, half), 0, "inf", left="dirichlet",
-        far=[150, 200], lam_up="0.33", lam_span="0.4", step=near(1, "0.5", "0.1"),
-        note="0.2+0.4exp(-((x-1)/0.5)^2) on 0:inf, Dirichlet at 0")
-
+    # 0.2 + 0.4 exp(-((x-1)/0.5)^2) on 0:inf with a Dirichlet wall has no bound state (Bargmann:
+    # int x |V| dx / A^2 = 0.44 < 1): its answer is the continuum edge, tested in test_generic.py
     def kink(x, side):  # 0.35 - 0.02 |x - 3|, the piece on the side of travel
         x0 = x.c[0]
         right = x0 > 3 or (x0 == 3 and side > 0)
@@ -367,57 +369,16 @@ def cases():
         note="0.25+0.01/x on 0.01:20")
     add("coulomb-tail", lambda x: mp.mpf("0.262") + mp.mpf("0.05") / (1 + x), 0, "inf", far=[600, 800],
         lam_up="-0.0011", lam_span="0.0003", note="0.262+0.05/(1+x) on 0:inf")
-    add("spherical-gauss", lambda r: 0.4 * gauss(r, 0, 7), 0, "inf", m=2, far=[150, 200], lam_up="-0.08",
-        lam_span="0.01", step=lambda r: mp.mpf("0.5"), note="0.4exp(-(r/7)^2) on 0:inf, spherical")
-    add("end-sqrt", lambda x: mp.mpf("0.3") - mp.mpf("0.05") * x.sqrt(), 10, "1e-12", right="end-sqrt",
-        lam_up="-0.06", lam_span="0.005", note="0.3-0.05sqrt(x) on 0:10, Neumann")
+    # spherical-gauss and end-sqrt (a regular singular start, an end singularity of the field) are
+    # impractically slow here: made by make_generic_ode_references.py (DOP853 shooting) instead
     return C
 
 
 def run(name):
     with mp.workdps(DPS):
         case = next(c for c in cases() if c.name == name)
-        if case.right == "end-sqrt":
-            v = _end_sqrt(case)
-        else:
-            v = growth_rate(case)
+        v = growth_rate(case)
         return case.name, "growth_rate", mp.nstr(v, 30), case.note
-
-
-def _end_sqrt(case):
-    """0.3 - 0.05 sqrt(x) on [0, 10], Neumann both: shot from x = 10 (Neumann) down
-    to x = 1e-12, where the Neumann solution at x = 0 has g'/g =
-    ((lam - s0) x + (0.1/3) x^1.5)/A^2 + O(x^2), s0 = 0.3 - mu_s."""
-    A2 = case.A**2
-    s0 = mp.mpf("0.3") - case.mu_s
-    x0, x1 = mp.mpf(10), mp.mpf("1e-12")
-
-    def angle(lam):
-        th = _integrate(case, lam, x0, x1, mp.mpf(1), mp.mpf(0))
-        ratio = ((lam - s0) * x1 + (mp.mpf("0.1") / 3) * x1 ** mp.mpf("1.5")) / A2
-        return th, _target(ratio, A2, -1)
-
-    th_up, t = angle(case.lam_up)
-    while t <= th_up:
-        t += mp.pi
-    branch = t - angle(case.lam_up)[1]
-    lo, hi = case.lam_up - case.lam_span, case.lam_up
-    F = lambda lam: angle(lam)[0] - (angle(lam)[1] + branch)  # noqa: E731
-    flo, fhi = F(lo), th_up - t
-    for _ in range(400):
-        if abs(hi - lo) <= mp.mpf(10) ** (-(DPS - 6)):
-            break
-        c = (lo * fhi - hi * flo) / (fhi - flo)
-        if not (min(lo, hi) < c < max(lo, hi)) or abs(hi - lo) > 0.1 * case.lam_span:
-            c = (lo + hi) / 2
-        fc = F(c)
-        if (fc > 0) == (flo > 0):
-            lo, flo = c, fc
-            fhi /= 2
-        else:
-            hi, fhi = c, fc
-            flo /= 2
-    return (lo + hi) / 2
 
 
 def main():
