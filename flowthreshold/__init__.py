@@ -20,6 +20,8 @@ _EXPORTS = {
     # thresholds of the configurations
     "threshold": "thresholds", "critical_size": "thresholds", "locus": "loci", "compare": "loci", "phase": "loci",
     "configurations": None, "Configuration": "configurations.base", "Walls": "configurations.base",
+    # steady flow above the threshold
+    "flow": "flows", "flow_curve": "flows", "FlowResult": "results", "FlowCurve": "results",
     # any mu-field
     "StabilityProblem": "stability.problem", "BC": "stability.problem", "growth_rate": "stability.solver",
     "Family": "stability.threshold", "parameter_threshold": "stability.threshold",
@@ -31,7 +33,7 @@ _EXPORTS = {
     "EigenResult": "stability.solver", "ParameterThreshold": "stability.threshold",
     # errors
     "FlowThresholdError": "errors", "InputError": "errors", "ConvergenceError": "errors",
-    "NoThresholdError": "errors",
+    "NoThresholdError": "errors", "NoFlowError": "errors",
 }
 
 __all__ = sorted(_EXPORTS)
@@ -39,10 +41,11 @@ __all__ = sorted(_EXPORTS)
 if TYPE_CHECKING:  # for type checkers and IDEs; at run time the names load on first use
     from . import configurations
     from .configurations.base import Configuration, Walls
-    from .errors import ConvergenceError, FlowThresholdError, InputError, NoThresholdError
+    from .errors import ConvergenceError, FlowThresholdError, InputError, NoFlowError, NoThresholdError
+    from .flows import flow, flow_curve
     from .loci import compare, locus, phase
     from .materials import DISKS, GLASS_BEADS, JopLaw, LinearLaw, Material, get_material
-    from .results import CriticalSizeResult, Locus, PhaseGrid, ThresholdResult
+    from .results import CriticalSizeResult, FlowCurve, FlowResult, Locus, PhaseGrid, ThresholdResult
     from .stability.problem import BC, StabilityProblem
     from .stability.solver import EigenResult, growth_rate
     from .stability.threshold import Family, ParameterThreshold, parameter_threshold

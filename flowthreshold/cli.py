@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 import sys
 from enum import Enum
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -55,7 +55,7 @@ _DEBUG = {"on": bool(os.environ.get("FLOWTHRESHOLD_DEBUG"))}
 MaterialOpt = Annotated[str, typer.Option("--material", "-m", help="Material preset (see `materials`).")]
 MuSOpt = Annotated[float | None, typer.Option("--mu-s", help="Override mu_s of the preset (1e-4..10).")]
 AOpt = Annotated[float | None, typer.Option("--A", help="Override the nonlocal amplitude A (1e-6..1e3).")]
-BOpt = Annotated[float | None, typer.Option("--b", help="Override the rate coefficient b (> 0; steady flow only).")]
+BOpt = Annotated[float | None, typer.Option("--b", help="Override the rate coefficient b of the linear law (> 0).")]
 BCOpt = Annotated[Wall | None, typer.Option(
     "--bc", help="Wall condition on g: neumann (g'=0) or dirichlet (g=0) [default: dirichlet base on the incline, "
     "neumann walls otherwise].")]
@@ -141,7 +141,7 @@ class _Progress:
     """A rich progress bar on a terminal (stderr); nothing when piped or quiet."""
 
     def __init__(self, label: str, quiet: bool, min_total: int = 20):
-        self.bar = None
+        self.bar: Any = None
         self.label = label
         self.enabled = not quiet and sys.stderr.isatty()
         self.min_total = min_total
@@ -277,6 +277,10 @@ def locus(
     mu_s: MuSOpt = None, A: AOpt = None, method: MethodOpt = Method.auto,  # type: ignore[attr-defined]
     rtol: RtolOpt = None, outer_radius: OuterROpt = None, depth: DepthOpt = None, csv: CsvOpt = None,
     as_json: JsonOpt = False, plot: PlotOpt = None, quiet: QuietOpt = False,
+    at_v: Annotated[float | None, typer.Option(
+        "--at-v", help="Also mu_wall of the steady flow at this imposed speed v at each size (1e-12..1e3): the "
+        "plateau a DEM run at that wall speed reads.")] = None,
+    b: BOpt = None,
 ) -> None:
     """Threshold against size (a phase-diagram boundary): table, CSV, JSON or picture.
 
@@ -286,6 +290,12 @@ def locus(
     from .plots import locus as plot_locus
     from .report import locus_table
 
+    if at_v is not None:
+        return _plateau(configuration.value, _size_grid(sizes, min_size, max_size, points, log), at_v,
+                        _material(material, mu_s, A, b), _v(bc), _v(surface), outer_radius, depth, log, csv,
+                        as_json, plot, quiet)
+    if b is not None:
+        raise typer.BadParameter("applies only with --at-v (thresholds do not depend on b)", param_hint="--b")
     mat = _material(material, mu_s, A)
     grid = _size_grid(sizes, min_size, max_size, points, log)
     out_csv, out_plot = _outputs(csv, plot)
@@ -306,6 +316,35 @@ def locus(
     elif csv is None and plot is None:
         _print_table(locus_table(L))
     _locus_failures([L])
+
+
+def _plateau(name, grid, v, mat, bc, surface, outer_radius, depth, log, csv, as_json, plot, quiet) -> None:
+    from .checks import in_range
+    from .loci import plateau
+    from .plots import plateau as plot_plateau
+    from .report import failure_summary, plateau_table
+
+    v = in_range("--at-v", v, 1e-12, 1e3)
+    out_csv, out_plot = _outputs(csv, plot)
+    with out_csv, out_plot, _Progress(f"{name} locus at v = {v:g}", quiet, min_total=5) as prog:
+        P = plateau(name, grid, v, mat, bc=bc, surface=surface, outer_radius=outer_radius, depth=depth,
+                    progress=prog)
+        if plot is not None and P.locus.results:
+            plot_plateau(P, plot, log=log, out=out_plot)
+        if csv is not None:
+            from .export import csv_text
+
+            out_csv.write_text(csv_text(P.COLUMNS, P.rows()))
+    _wrote(plot if P.locus.results else None, quiet)
+    _wrote(csv, quiet, f"{len(P.locus.points)} rows to ")
+    if as_json:
+        _print_json(P.to_dict())
+    elif csv is None and plot is None:
+        _print_table(plateau_table(P))
+    if P.failed:
+        first = P.failed[0]
+        print(f"error: {failure_summary(len(P.failed), 2 * len(P.locus.points), first.status)}", file=sys.stderr)
+        raise typer.Exit(1)
 
 
 @app.command()
@@ -437,6 +476,103 @@ def eigen(
         print("\n".join(eigen_lines(st)))
 
 
+FlowRtolOpt = Annotated[float | None, typer.Option(
+    "--rtol", help="Relative tolerance on v (given mu_wall) or on mu_wall - mu_s (given v), 1e-15..1e-2 [1e-9].")]
+
+
+@app.command()
+def flow(
+    configuration: Annotated[ConfigName, typer.Argument(help="Flow configuration.")],  # type: ignore[valid-type]
+    size: Annotated[float, typer.Option("--size", "-s", help="System size over d: H, l, R, W (size/A 1e-4..1e15).")],
+    mu_wall: Annotated[float | None, typer.Option("--mu-wall", help="Wall stress ratio (tan(theta) on the incline).")]
+    = None,
+    v: Annotated[float | None, typer.Option("--v", help="Impose the speed instead (1e-12..1e3; see docs/model.md).")]
+    = None,
+    angle: Annotated[float | None, typer.Option("--angle", help="Incline only: the angle in degrees (0..90).")] = None,
+    bc: BCOpt = None, surface: SurfOpt = None, material: MaterialOpt = "disks", mu_s: MuSOpt = None, A: AOpt = None,
+    b: BOpt = None, rtol: FlowRtolOpt = None, outer_radius: OuterROpt = None, depth: DepthOpt = None,
+    csv: Annotated[str | None, typer.Option("--csv", help="Write the velocity profile as CSV; '-' for stdout.")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object with the profile.")] = False,
+    plot: PlotOpt = None, quiet: QuietOpt = False,
+) -> None:
+    """Steady flow above the threshold: v at mu_wall (or mu_wall at v), with its velocity profile."""
+    from .flows import flow as _flow
+    from .plots import profile as plot_profile
+    from .report import flow_lines
+
+    out_csv, out_plot = _outputs(csv, plot)
+    with out_csv, out_plot:
+        r = _flow(configuration.value, size, mu_wall, _material(material, mu_s, A, b), v=v, angle_deg=angle,
+                  bc=_v(bc), surface=_v(surface), outer_radius=outer_radius, depth=depth, rtol=rtol)
+        if r.flows and csv is not None:
+            from .export import csv_text
+
+            out_csv.write_text(csv_text(r.PROFILE_COLUMNS, r.profile_rows()))
+        if r.flows and plot is not None:
+            plot_profile(r, plot, out=out_plot)
+    _warn(r.warnings)
+    if r.flows:
+        _wrote(csv, quiet, "the profile to ")
+        _wrote(plot, quiet)
+    if csv == "-":
+        return
+    if as_json:
+        _print_json(r.to_dict(profile=True))
+    else:
+        print("\n".join(flow_lines(r)))
+
+
+@app.command("flow-curve")
+def flow_curve(
+    configuration: Annotated[ConfigName, typer.Argument(help="Flow configuration.")],  # type: ignore[valid-type]
+    sizes: Annotated[str, typer.Option("--sizes", "--depths", help="Sizes (depths H on the incline): a list, a:b:n "
+                                       "or a:b:n:log.")],
+    v: Annotated[str | None, typer.Option(
+        "--v", help="Imposed speeds: a:b:n (geometric: speeds span decades) or a list.")] = None,
+    mu_wall: Annotated[str | None, typer.Option(
+        "--mu-wall", help="Wall stress ratios instead: a:b:n or a list (one value with several sizes: v against "
+        "size).")] = None,
+    angle: Annotated[float | None, typer.Option(
+        "--angle", help="Incline only: one angle in degrees; with several --sizes, Pouliquen's Fr against H.")] = None,
+    bc: BCOpt = None, surface: SurfOpt = None, material: MaterialOpt = "disks", mu_s: MuSOpt = None, A: AOpt = None,
+    b: BOpt = None, rtol: FlowRtolOpt = None, outer_radius: OuterROpt = None, depth: DepthOpt = None,
+    csv: CsvOpt = None, as_json: JsonOpt = False, plot: PlotOpt = None, quiet: QuietOpt = False,
+) -> None:
+    """Flow curves: mu_wall against v at each size (the plateau at v -> 0 is the threshold).
+
+    A point that cannot be computed is a row with its reason in the status
+    column; the run then ends with a one-line summary and exit code 1."""
+    from .flows import flow_curve as _flow_curve
+    from .plots import flow_curve as plot_flow_curve
+    from .report import flow_curve_table
+
+    mat = _material(material, mu_s, A, b)
+    grid = _grid(sizes, "--sizes")
+    speeds = None if v is None else _grid(v if v.count(":") != 2 else v + ":log", "--v")
+    mus = None if mu_wall is None else _grid(mu_wall, "--mu-wall")
+    out_csv, out_plot = _outputs(csv, plot)
+    with out_csv, out_plot, _Progress(f"{configuration.value} flow curve", quiet, min_total=5) as prog:
+        C = _flow_curve(configuration.value, grid, mat, v=speeds, mu_wall=mus, angle_deg=angle, bc=_v(bc),
+                        surface=_v(surface), outer_radius=outer_radius, depth=depth, rtol=rtol, progress=prog)
+        if plot is not None and len(C.failed) < len(C.points):
+            plot_flow_curve(C, plot, out=out_plot)
+        if csv is not None:
+            from .export import csv_text
+
+            out_csv.write_text(csv_text(C.COLUMNS, C.rows()))
+    _wrote(plot if len(C.failed) < len(C.points) else None, quiet)
+    _wrote(csv, quiet, f"{len(C.points)} rows to ")
+    if as_json:
+        _print_json(C.to_dict())
+    elif csv is None and plot is None:
+        _print_table(flow_curve_table(C))
+    if C.failed:
+        from .report import failure_summary
+
+        print(f"error: {failure_summary(len(C.failed), len(C.points), C.failed[0].status)}", file=sys.stderr)
+        raise typer.Exit(1)
+
+
 @app.command()
 def materials(as_json: JsonOpt = False) -> None:
     """List the material presets."""
@@ -455,11 +591,33 @@ def bench(
     sizes: Annotated[str, typer.Option("--sizes", help="Sizes with shipped references.")] = "1,20,200,2000,1e5",
     timeout: Annotated[float, typer.Option("--timeout", help="Seconds allowed per call (0.1..3600).")] = 30.0,
     no_loci: Annotated[bool, typer.Option("--no-loci", help="Skip the locus timings.")] = False,
+    flow: Annotated[bool, typer.Option(
+        "--flow", help="Benchmark the steady-flow solver instead (one state and a 40-point curve, against "
+        "solve_bvp and explicit time stepping).")] = False,
     csv: CsvOpt = None, plot: PlotOpt = None, quiet: QuietOpt = False,
 ) -> None:
     """Work-precision report: relative error against wall time per threshold, every route."""
     from .bench import plot as plot_bench
     from .bench import run_bench, tables
+
+    if flow:
+        from .flowbench import run_flow_bench, table
+
+        if plot is not None or configuration:
+            raise typer.BadParameter("--flow runs its own cases; give neither configurations nor --plot",
+                                     param_hint="--flow")
+        out_csv = _outputs(csv, None)[0]
+        with out_csv, _Progress("flow bench", quiet, min_total=1) as prog:
+            FB = run_flow_bench(progress=prog)
+            if csv is not None:
+                from .export import csv_text
+
+                out_csv.write_text(csv_text(FB.COLUMNS, FB.rows_csv()))
+        _wrote(csv, quiet)
+        if csv != "-":
+            _print_table(table(FB))
+            print(f"machine: {FB.machine}")
+        return
 
     names = [c.value for c in configuration] if configuration else None
     out_csv, out_plot = _outputs(csv, plot)

@@ -56,6 +56,11 @@ class NoThresholdError(FlowThresholdError):
 
 class NoFlowError(FlowThresholdError):
     """A requested steady state does not exist (below the threshold, or a wall
-    speed no admissible mu_wall reaches)."""
+    speed no admissible mu_wall reaches).  ``reached`` is the largest speed
+    found in the allowed range, when known."""
 
     exit_code = 1
+
+    def __init__(self, message: str, reached: float | None = None):
+        super().__init__(message)
+        self.reached = reached

@@ -14,7 +14,7 @@ from .configurations.base import METHODS, Configuration, Solve
 from .errors import FlowThresholdError, InputError
 from .materials import DISKS, Material
 from .numerics import errormodel as em
-from .results import Locus, LocusPoint, PhaseGrid
+from .results import Locus, LocusPoint, PhaseGrid, PlateauLocus
 from .thresholds import default_rtol, result, solve, walls_for
 
 Progress = Callable[[int, int], None]
@@ -72,6 +72,32 @@ def locus(configuration: str | Configuration, sizes: Sequence[float] | np.ndarra
         if progress is not None:
             progress(i + 1, grid.size)
     return Locus(cfg, walls, material, tuple(points), route_name)
+
+
+def plateau(configuration: str | Configuration, sizes: Sequence[float] | np.ndarray, v: float,
+            material: Material = DISKS, *, bc: str | None = None, surface: str | None = None,
+            outer_radius: float | None = None, depth: float | None = None, progress: Progress | None = None
+            ) -> PlateauLocus:
+    """The threshold locus and, beside it, mu_wall of the steady flow at the imposed
+    speed ``v`` at each size (what a DEM run at that wall speed measures)."""
+    from .flows import flow_curve
+
+    grid = np.atleast_1d(np.asarray(sizes, dtype=float))
+    n = grid.size
+
+    def first(done: int, total: int) -> None:
+        if progress is not None:
+            progress(done, 2 * n)
+
+    def second(done: int, total: int) -> None:
+        if progress is not None:
+            progress(n + done, 2 * n)
+
+    L = locus(configuration, grid, material, bc=bc, surface=surface, outer_radius=outer_radius, depth=depth,
+              progress=first)
+    C = flow_curve(configuration, grid, material, v=[v], bc=bc, surface=surface, outer_radius=outer_radius,
+                   depth=depth, progress=second)
+    return PlateauLocus(L, C, float(v))
 
 
 INTERPOLATE_MIN = 40

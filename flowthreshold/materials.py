@@ -43,16 +43,18 @@ class Law:
         """S(mu) (vectorised)."""
         raise NotImplementedError
 
-    def source_excess(self, e):
-        """S(mu_s + e) computed without forming mu_s + e (full relative precision in e)."""
+    def source_excess(self, e, gap=None):
+        """S(mu_s + e) computed without forming mu_s + e (full relative precision in e);
+        ``gap`` = mu_max - mu, when the caller has it without cancellation (a law
+        singular at mu_max uses it)."""
         raise NotImplementedError
 
     def dsource(self, mu):
         """dS/dmu."""
         raise NotImplementedError
 
-    def dsource_excess(self, e):
-        """dS/dmu at mu = mu_s + e, without forming mu_s + e."""
+    def dsource_excess(self, e, gap=None):
+        """dS/dmu at mu = mu_s + e, without forming mu_s + e (``gap`` as in source_excess)."""
         raise NotImplementedError
 
     def excess_for_source(self, E: float) -> float:
@@ -98,13 +100,13 @@ class LinearLaw(Law):
     def source(self, mu):
         return np.asarray(mu, float) - self.mu_s
 
-    def source_excess(self, e):
+    def source_excess(self, e, gap=None):
         return np.asarray(e, float) * 1.0
 
     def dsource(self, mu):
         return np.ones_like(np.asarray(mu, float))
 
-    def dsource_excess(self, e):
+    def dsource_excess(self, e, gap=None):
         return np.ones_like(np.asarray(e, float))
 
     def excess_for_source(self, E: float) -> float:
@@ -158,20 +160,22 @@ class JopLaw(Law):
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(mu < self.mu_2, self.dmu * (mu - self.mu_s) / (self.mu_2 - mu), np.inf)
 
-    def source_excess(self, e):
+    def source_excess(self, e, gap=None):
         e = np.asarray(e, float)
+        gap = self.dmu - e if gap is None else np.asarray(gap, float)
         with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(e < self.dmu, self.dmu * e / (self.dmu - e), np.inf)
+            return np.where(gap > 0, self.dmu * e / gap, np.inf)
 
     def dsource(self, mu):
         mu = np.asarray(mu, float)
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(mu < self.mu_2, (self.dmu / (self.mu_2 - mu)) ** 2, np.inf)
 
-    def dsource_excess(self, e):
+    def dsource_excess(self, e, gap=None):
         e = np.asarray(e, float)
+        gap = self.dmu - e if gap is None else np.asarray(gap, float)
         with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(e < self.dmu, (self.dmu / (self.dmu - e)) ** 2, np.inf)
+            return np.where(gap > 0, (self.dmu / gap) ** 2, np.inf)
 
     def excess_for_source(self, E: float) -> float:
         return float(E) * self.dmu / (self.dmu + float(E))

@@ -11,6 +11,8 @@ from .export import Output
 
 INSTALL = "python -m pip install 'flowthreshold[plot]'  (or: python -m pip install matplotlib)"
 FORMATS = (".png", ".pdf", ".svg")
+PROFILE_FLOOR = 1e-12
+"""Profiles are drawn down to this fraction of their reference value (below it: rounding)."""
 
 
 def require():
@@ -89,6 +91,26 @@ def locus_figure(L, log: bool = False):
     return fig
 
 
+def plateau(P, path: str, log: bool = False, out: Output | None = None) -> None:
+    """A threshold locus with mu_wall at one imposed speed beside it, written to ``path``."""
+    _save(plateau_figure(P, log), out or output(path))
+
+
+def plateau_figure(P, log: bool = False):
+    """The locus (solid) and mu_wall at the imposed speed (dashed, to its right:
+    the steady flow sits above the threshold)."""
+    fig = locus_figure(P.locus, log)
+    ax = fig.axes[0]
+    mu = P.mu_wall_at_v
+    ok = np.isfinite(mu)
+    ax.plot(mu[ok], P.locus.sizes[ok], "--", color="C3", lw=1.6, label=f"steady flow at $v$ = {P.v:g}")
+    lo, hi = ax.get_xlim()
+    if ok.any():
+        ax.set_xlim(lo, max(hi, float(np.max(mu[ok])) + 0.05 * (hi - lo)))
+    ax.legend(fontsize=8, frameon=False, loc="upper right")
+    return fig
+
+
 def compare(loci: dict, path: str, log: bool = False, out: Output | None = None) -> None:
     """Several loci on one chart (thesis Fig. 3.6), written to ``path``."""
     _save(compare_figure(loci, log), out or output(path))
@@ -160,3 +182,95 @@ def _save(fig, out: Output) -> None:
         out.save_figure(fig)
     finally:
         plt.close(fig)
+
+
+def flow_curve(C, path: str, out: Output | None = None) -> None:
+    """A flow curve (thesis Figs. 3.3b, 3.4b), written to ``path``."""
+    _save(flow_curve_figure(C), out or output(path))
+
+
+def flow_curve_figure(C):
+    """mu_wall against v on a log v axis, one curve per size, the threshold of
+    each size dashed (the plateau v -> 0) and, where the configuration has one,
+    the local rheology's size-independent curve dotted.  With one mu_wall and
+    several sizes (the incline at one angle): v (Froude number on the incline)
+    against the size."""
+    plt = require()
+    cfg = C.configuration
+    fig, ax = plt.subplots(figsize=(5.6, 4.2))
+    sizes = sorted({p.size for p in C.points})
+    controls = sorted({p.control for p in C.points})
+    if C.imposed == "mu_wall" and len(controls) == 1:
+        pts = [p.result for p in C.points if p.result is not None]  # no flow: v = 0 (below the critical size)
+        key = "froude" if cfg.angle else "v"
+        ys = [r.extras.get("froude") if cfg.angle else r.v for r in pts]
+        ax.plot([r.size for r in pts], ys, "o-", ms=3)
+        ax.set_xlabel(f"${cfg.size_symbol}/d$")
+        ax.set_ylabel(r"$Fr = \bar u/\sqrt{gH}$" if key == "froude" else "$v$")
+        angle = f" (theta = {np.degrees(np.arctan(controls[0])):.4g} deg)" if cfg.angle else ""
+        ax.set_title(f"{cfg.title} ({cfg.describe_walls(C.walls)}): {cfg.wall_symbol} = {controls[0]:.6g}{angle}",
+                     fontsize=9)
+        fig.tight_layout()
+        return fig
+    colours = plt.get_cmap("viridis")(np.linspace(0, 0.85, max(len(sizes), 1)))
+    vmin, vmax = np.inf, 0.0
+    for size, col in zip(sizes, colours, strict=True):
+        v, mu = C.series(size)
+        keep = v > 0
+        if keep.any():
+            ax.plot(v[keep], mu[keep], "-", color=col, lw=1.6, label=f"${cfg.size_symbol}/d = {size:g}$")
+            vmin, vmax = min(vmin, float(v[keep].min())), max(vmax, float(v[keep].max()))
+        if size in C.thresholds:
+            ax.axhline(C.thresholds[size][0], color=col, ls="--", lw=0.8)
+    if vmax > 0:
+        computed = [p.result.mu_wall for p in C.points if p.result is not None]
+        grid = np.linspace(C.material.mu_s, max(computed), 400)[1:]
+        local = cfg.local_speed(grid, C.material.law)
+        if local is not None:
+            ok = (local >= vmin) & (local <= vmax)
+            if ok.any():
+                ax.plot(local[ok], grid[ok], ":", color="0.3", lw=1.2, label="local rheology")
+        ax.set_xscale("log")
+        ax.set_xlim(vmin / 1.5, vmax * 1.5)
+    ax.set_xlabel("$v$ (docs/model.md, Steady flow)")
+    ax.set_ylabel(_xlabel(cfg))
+    ax.set_title(f"{cfg.title} ({cfg.describe_walls(C.walls)}): dashed = threshold", fontsize=9)
+    ax.legend(fontsize=8, frameon=False)
+    fig.tight_layout()
+    return fig
+
+
+def profile(r, path: str, out: Output | None = None) -> None:
+    """A velocity profile, written to ``path``."""
+    _save(profile_figure(r), out or output(path))
+
+
+def profile_figure(r):
+    """velocity and fluidity, each over its value at the reference wall (or surface),
+    against the distance.  Where the flow decays over decades into a creeping
+    region (the nonlocal creep is exponential) on a log axis down to 1e-12, below
+    which the values are rounding; otherwise on a linear one."""
+    plt = require()
+    cfg = r.configuration
+    d, g, _, _, ratio = r.profile_arrays()
+    fig, ax = plt.subplots(figsize=(5.6, 4.2))
+    g_ref = g[np.argmin(np.abs(ratio - 1.0))]
+    log = cfg.creeps
+    for y, style, label in ((ratio, "-", "velocity / " + cfg.reference_text),
+                            (g / g_ref if g_ref > 0 else g, "--", "fluidity g / its value there")):
+        if log:
+            keep = y > PROFILE_FLOOR
+            ax.semilogy(d[keep], y[keep], style, lw=1.6, label=label)
+        else:
+            ax.plot(d, y, style, lw=1.6, label=label)
+    if log:
+        ax.set_ylim(PROFILE_FLOOR, 3.0)
+    else:
+        ax.set_ylim(0.0, None)
+    ax.set_xlabel("distance / d (" + cfg.distance_text + ")")
+    ax.set_ylabel("ratio")
+    ax.legend(fontsize=8, frameon=False)
+    ax.set_title(f"{cfg.title}, {cfg.size_symbol}/d = {r.size:g}, {cfg.wall_symbol} = {r.mu_wall:.6g}: "
+                 f"v = {r.v:.4g}", fontsize=9)
+    fig.tight_layout()
+    return fig

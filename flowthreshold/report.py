@@ -127,3 +127,60 @@ def eigen_lines(study) -> list[str]:
 
 def failure_summary(n_failed: int, n_total: int, first_status: str) -> str:
     return (f"{n_failed} of {n_total} point(s) could not be computed (status column); first: {first_status[:160]}")
+
+
+def flow_lines(r) -> list[str]:
+    """One steady flow: the state, its speed, its threshold, the profile's size."""
+    c = r.configuration
+    head = f"{c.name}  {c.size_symbol}/d = {r.size:g}  {c.describe_walls(r.walls)}  {_material_text(r.material)}"
+    angle = f"   (theta = {math.degrees(math.atan(r.mu_wall)):.10g} deg)" if c.angle else ""
+    lines = [head, f"  {c.wall_symbol:<18} = {pm(r.mu_wall, r.mu_wall_error)}{angle}"]
+    if not r.flows:
+        why = f" ({r.warnings[0]})" if r.warnings else ""
+        thr = "" if math.isnan(r.threshold) else f" threshold {r.threshold:.12g}"
+        lines.append(f"  no flow: below the{thr}{why}; v = 0")
+        return lines
+    lines.append(f"  {'v':<18} = {pm(r.v, r.v_error)}")
+    lines.append(f"  {'threshold':<18} = {pm(r.threshold, r.threshold_error)}")
+    lines.append(f"  {'above threshold':<18} = {r.mu_wall - r.threshold:.6e}")
+    lines.append(f"  {'dv/dmu at onset':<18} = {pm(r.onset_slope, r.onset_slope_error)}")
+    for k, v in r.extras.items():
+        if v is not None and k != "surface_speed":
+            lines.append(f"  {k:<18} = {v:.15g}")
+    lines.append(f"  {'v means':<18} : {c.speed_text}")
+    lines.append(f"  {'method':<18} = {r.method} ({r.resolution} unknowns)")
+    return lines
+
+
+def flow_curve_table(C):
+    c = C.configuration
+    t = _table(f"{c.title} steady flow ({c.describe_walls(C.walls)}; {C.material.describe()})")
+    for name in (f"{c.size_symbol}/d", c.wall_symbol, "mu_wall error", "v", "v error", "threshold", "status"):
+        t.add_column(name, justify="left" if name == "status" else "right")
+    for p in C.points:
+        r = p.result
+        if r is None:
+            ctrl = (f"{p.control:.12g}", "", "") if C.imposed == "mu_wall" else ("", "", f"{p.control:.6e}")
+            t.add_row(f"{p.size:.6g}", ctrl[0], ctrl[1], ctrl[2], "", "", p.status[:60])
+            continue
+        t.add_row(f"{r.size:.6g}", f"{r.mu_wall:.12f}", f"{r.mu_wall_error:.1e}", f"{r.v:.10e}",
+                  f"{r.v_error:.1e}", f"{r.threshold:.12f}", "ok" if r.flows else "no flow")
+    return t
+
+
+def plateau_table(P):
+    """A locus with mu_wall at one imposed speed beside the threshold."""
+    L = P.locus
+    c = L.configuration
+    t = _table(f"{c.title} ({c.describe_walls(L.walls)}; {L.material.describe()}): threshold and mu_wall at "
+               f"v = {P.v:g}")
+    for name in (f"{c.size_symbol}/d", "threshold", "error", f"{c.wall_symbol} at v", "error", "above", "status"):
+        t.add_column(name, justify="left" if name == "status" else "right")
+    for lp, fp in zip(L.points, P.curve.points, strict=True):
+        r, f = lp.result, fp.result
+        status = lp.status if r is None else fp.status
+        t.add_row(f"{lp.size:.6g}", "" if r is None else f"{r.threshold:.12f}", "" if r is None else
+                  f"{r.error_estimate:.1e}", "" if f is None else f"{f.mu_wall:.12f}", "" if f is None else
+                  f"{f.mu_wall_error:.1e}", "" if (f is None or r is None) else f"{f.mu_wall - r.threshold:.4e}",
+                  status[:60])
+    return t

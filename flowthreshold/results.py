@@ -191,10 +191,10 @@ class Locus:
             if p.result is not None:
                 out.append(p.result.row())
             else:
-                blank = {c: None for c in self.COLUMNS}
-                blank.update(configuration=self.configuration.name, size_symbol=self.configuration.size_symbol,
-                             size=p.size, **_walls(self.configuration, self.walls), **_material(self.material),
-                             status=p.status)
+                blank: dict[str, Any] = {c: None for c in self.COLUMNS}
+                blank.update({"configuration": self.configuration.name, "size_symbol": self.configuration.size_symbol,
+                              "size": p.size, **_walls(self.configuration, self.walls), **_material(self.material),
+                              "status": p.status})
                 out.append([blank[c] for c in self.COLUMNS])
         return out
 
@@ -264,3 +264,206 @@ class PhaseGrid:
         from .export import write_csv
 
         write_csv(path, self.COLUMNS, self.rows())
+
+
+FLOW_EXTRAS = ("surface_speed", "mean_speed", "froude", "flow_rate")
+"""Configuration-specific outputs of a steady flow (None where they do not apply)."""
+
+
+@dataclass(frozen=True)
+class FlowResult:
+    """One steady flow of one configuration at one size (immutable).
+
+    Attributes
+    ----------
+    mu_wall, mu_wall_error : float
+        The wall stress ratio (tan(theta) on the incline) and its absolute error
+        (0 when it was given; the estimate when the speed was imposed).
+    v, v_error : float
+        The configuration's dimensionless speed (docs/model.md, "Steady flow";
+        the surface speed on the incline) and its absolute error (0 when imposed).
+    threshold, threshold_error : float
+        The flow threshold at this size (mu_wall at which v -> 0).
+    flows : bool
+        False below the threshold: then v = 0 and there is no profile.
+    onset_slope, onset_slope_error : float
+        dv/dmu_wall at the threshold (weakly nonlinear solvability condition).
+    surface_speed, mean_speed, froude, flow_rate : float or None
+        Incline: u(0), ubar = (1/H) int u dz, Fr = ubar / sqrt(H); chute: the
+        flow rate 2 int_0^{W/2} u dy; None elsewhere.
+    method, resolution : str, int
+        ``newton`` (spectral elements) or ``none`` (no flow); unknowns of the solve.
+    distance, g, shear_rate, velocity : ndarray
+        The profile on the solve's nodes (distance from the moving wall, the
+        wall, or the free surface; velocity in the units of v times the size);
+        ``velocity_ratio`` = velocity / its value at the reference wall.
+    """
+
+    configuration: Configuration
+    size: float
+    walls: Walls
+    material: Material
+    mu_wall: float
+    mu_wall_error: float
+    v: float
+    v_error: float
+    threshold: float
+    threshold_error: float
+    flows: bool
+    onset_slope: float
+    onset_slope_error: float
+    method: str
+    resolution: int | None
+    extras: dict = field(default_factory=dict)
+    distance: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    g: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    shear_rate: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    velocity: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    reference_speed: float = 0.0
+    imposed: str = "mu_wall"
+    warnings: tuple[str, ...] = ()
+
+    COLUMNS = ("configuration", "size_symbol", "size", "bc", "surface", "outer_radius", "depth", *MATERIAL_KEYS,
+               "imposed", "mu_wall", "mu_wall_error", "theta_deg", "v", "v_error", "threshold", "threshold_error",
+               "flows", "onset_slope", "onset_slope_error", *FLOW_EXTRAS, "method", "resolution", "status", "warning")
+    PROFILE_COLUMNS = ("distance", "g", "shear_rate", "velocity", "velocity_ratio")
+
+    @property
+    def velocity_ratio(self) -> np.ndarray:
+        return self.velocity / self.reference_speed if self.reference_speed else np.zeros_like(self.velocity)
+
+    def to_dict(self, profile: bool = False) -> dict[str, Any]:
+        c = self.configuration
+        d = {"configuration": c.name, "size_symbol": c.size_symbol, "size": self.size, **_walls(c, self.walls),
+             **_material(self.material), "imposed": self.imposed, "mu_wall": self.mu_wall,
+             "mu_wall_error": self.mu_wall_error, "theta_deg": _angle(self.mu_wall) if c.angle else None,
+             "v": self.v, "v_error": self.v_error, "threshold": self.threshold,
+             "threshold_error": self.threshold_error, "flows": self.flows, "onset_slope": self.onset_slope,
+             "onset_slope_error": self.onset_slope_error, **{k: self.extras.get(k) for k in FLOW_EXTRAS},
+             "method": self.method, "resolution": self.resolution, "status": "ok" if self.flows else "no flow",
+             "warnings": list(self.warnings)}
+        if profile:
+            d["profile"] = {k: v.tolist() for k, v in zip(self.PROFILE_COLUMNS, self.profile_arrays(), strict=True)}
+        return d
+
+    def row(self) -> list:
+        d = self.to_dict()
+        d["warning"] = "; ".join(self.warnings) or None
+        return [d[k] for k in self.COLUMNS]
+
+    def profile_arrays(self) -> tuple[np.ndarray, ...]:
+        """The profile ordered by distance, element end nodes once."""
+        x = np.ravel(self.distance)
+        keep = np.concatenate([[True], np.diff(x) > 0]) if x.size else np.zeros(0, bool)
+        return tuple(np.ravel(a)[keep] for a in (self.distance, self.g, self.shear_rate, self.velocity,
+                                                  self.velocity_ratio))
+
+    def profile_rows(self) -> list[list]:
+        return [list(map(float, r)) for r in zip(*self.profile_arrays(), strict=True)]
+
+    def profile_csv(self, path) -> None:
+        """The profile, one row per node (atomically; ``-`` for stdout)."""
+        from .export import write_csv
+
+        write_csv(path, self.PROFILE_COLUMNS, self.profile_rows())
+
+
+@dataclass(frozen=True)
+class FlowPoint:
+    """One point of a flow curve: its FlowResult (no profile), or why it failed."""
+
+    size: float
+    control: float
+    result: FlowResult | None
+    status: str = "ok"
+
+
+@dataclass(frozen=True)
+class FlowCurve:
+    """Steady flows of one configuration: mu_wall against v at one or more sizes
+    (or, on the incline, against the depth at one angle).  ``points`` in order;
+    ``thresholds`` maps each size to its threshold (the plateau)."""
+
+    configuration: Configuration
+    walls: Walls
+    material: Material
+    imposed: str
+    points: tuple[FlowPoint, ...]
+    thresholds: dict
+
+    COLUMNS = FlowResult.COLUMNS
+
+    def rows(self) -> list[list]:
+        out = []
+        c = self.configuration
+        for p in self.points:
+            if p.result is not None:
+                out.append(p.result.row())
+                continue
+            blank: dict[str, Any] = {k: None for k in self.COLUMNS}
+            blank.update({"configuration": c.name, "size_symbol": c.size_symbol, "size": p.size,
+                          **_walls(c, self.walls), **_material(self.material), "imposed": self.imposed,
+                          self.imposed: p.control, "status": p.status})
+            out.append([blank[k] for k in self.COLUMNS])
+        return out
+
+    def to_records(self) -> list[dict[str, Any]]:
+        return [dict(zip(self.COLUMNS, r, strict=True)) for r in self.rows()]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"configuration": self.configuration.name, "imposed": self.imposed,
+                "thresholds": [{"size": s, "threshold": t[0], "threshold_error": t[1]} for s, t in
+                               self.thresholds.items()], "points": self.to_records()}
+
+    def to_csv(self, path) -> None:
+        from .export import write_csv
+
+        write_csv(path, self.COLUMNS, self.rows())
+
+    @property
+    def failed(self) -> tuple[FlowPoint, ...]:
+        return tuple(p for p in self.points if p.result is None)
+
+    def series(self, size: float) -> tuple[np.ndarray, np.ndarray]:
+        """(v, mu_wall) of the computed points at one size, in order."""
+        pts = [p.result for p in self.points if p.result is not None and p.size == size]
+        return np.array([r.v for r in pts]), np.array([r.mu_wall for r in pts])
+
+
+@dataclass(frozen=True)
+class PlateauLocus:
+    """A threshold locus beside mu_wall at one imposed speed ``v`` at every size:
+    the plateau a DEM run at that wall speed reads.  Rows are the locus' columns
+    followed by ``v``, ``mu_wall_at_v``, ``mu_wall_at_v_error`` and ``flow_status``."""
+
+    locus: Locus
+    curve: FlowCurve
+    v: float
+
+    COLUMNS = (*Locus.COLUMNS, "v", "mu_wall_at_v", "mu_wall_at_v_error", "flow_status")
+
+    @property
+    def configuration(self) -> Configuration:
+        return self.locus.configuration
+
+    @property
+    def mu_wall_at_v(self) -> np.ndarray:
+        return np.array([p.result.mu_wall if p.result is not None else math.nan for p in self.curve.points])
+
+    @property
+    def failed(self) -> tuple:
+        return (*self.locus.failed, *self.curve.failed)
+
+    def rows(self) -> list[list]:
+        out = []
+        for row, p in zip(self.locus.rows(), self.curve.points, strict=True):
+            r = p.result
+            out.append([*row, self.v, None if r is None else r.mu_wall, None if r is None else r.mu_wall_error,
+                        p.status])
+        return out
+
+    def to_records(self) -> list[dict[str, Any]]:
+        return [dict(zip(self.COLUMNS, r, strict=True)) for r in self.rows()]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {**self.locus.to_dict(), "v": self.v, "points": self.to_records()}

@@ -273,3 +273,73 @@ def test_readme_commands_are_the_ones_ci_runs():
     test_cmd = next(line.strip() for line in readme.splitlines() if "pip install" in line and "[test]" in line)
     assert test_cmd in ci
     assert "../shared" not in readme and (root / "docs" / "model.md").exists()
+
+
+# ---------------------------------------------------------------- steady flow
+
+def test_flow_text_json_and_profile_csv(tmp_path, capsys):
+    rc, out, _ = run(capsys, "flow", "shear-gravity", "--size", "23.5", "--mu-wall", "0.33")
+    assert rc == 0 and "v                  = 0.0026681968558" in out and "threshold" in out
+    rc, out, _ = run(capsys, "flow", "annular", "--size", "26", "--v", "1e-4", "--json")
+    d = json.loads(out)
+    assert rc == 0 and d["imposed"] == "v" and d["v"] == 1e-4 and d["flows"] is True
+    assert 0 < d["mu_wall"] - d["threshold"] < 1e-3 and len(d["profile"]["velocity"]) > 10
+    path = tmp_path / "p.csv"
+    rc, _, err = run(capsys, "flow", "chute", "--size", "20", "--mu-wall", "0.4", "--csv", str(path))
+    rows = list(csv.DictReader(path.read_text().splitlines()))
+    assert rc == 0 and "wrote the profile" in err and float(rows[0]["velocity"]) == 0.0
+    assert float(rows[-1]["velocity_ratio"]) == pytest.approx(1.0)
+
+
+def test_flow_json_keys_are_fixed(capsys):
+    keys = None
+    for args in (["shear-gravity", "--size", "23.5", "--mu-wall", "0.33"], ["incline", "--size", "20", "--angle", "24"],
+                 ["chute", "--size", "20", "--mu-wall", "0.4"], ["annular", "--size", "26", "--mu-wall", "0.3"]):
+        rc, out, _ = run(capsys, "flow", *args, "--json")
+        d = json.loads(out)
+        d.pop("profile")
+        keys = keys or list(d)
+        assert rc == 0 and list(d) == keys, args
+    assert d["flows"] is False and d["v"] == 0.0  # annular R = 26 at 0.3 is below its threshold 0.3512
+
+
+@pytest.mark.parametrize("args,match", [
+    (["--mu-wall", "-1"], "mu_wall=-1 is out of range"),
+    (["--v", "0"], "v=0 is out of range"),
+    (["--mu-wall", "0.4", "--v", "1e-3"], "not both"),
+    (["--angle", "20"], "incline only"),
+])
+def test_flow_bad_input_is_one_line_exit_2(capsys, args, match):
+    rc, _, err = run(capsys, "flow", "annular", "--size", "26", *args)
+    assert rc == 2 and one_line(err) and match in err
+
+
+def test_flow_that_cannot_be_reached_is_exit_1(capsys):
+    rc, _, err = run(capsys, "flow", "planar-shear", "--size", "20", "--v", "100")
+    assert rc == 1 and one_line(err)
+    rc, _, err = run(capsys, "flow", "shear-gravity", "--size", "23.5", "--mu-wall", "0.320210670808", "--rtol", "1e-12")
+    assert rc == 1 and one_line(err) and "ill-conditioned" in err
+
+
+def test_flow_curve_csv_and_failure_rows(tmp_path, capsys):
+    path = tmp_path / "fc.csv"
+    rc, _, err = run(capsys, "flow-curve", "shear-gravity", "--sizes", "11.75,23.5", "--v", "1e-5:1e-2:4:log",
+                     "--csv", str(path))
+    rows = list(csv.DictReader(path.read_text().splitlines()))
+    assert rc == 0 and len(rows) == 8 and all(r["status"] == "ok" for r in rows)
+    assert float(rows[0]["mu_wall"]) > float(rows[0]["threshold"])
+    path2 = tmp_path / "fc2.csv"
+    rc, _, err = run(capsys, "flow-curve", "planar-shear", "--sizes", "20", "--v", "1,100", "--csv", str(path2))
+    rows = list(csv.DictReader(path2.read_text().splitlines()))
+    last = err.strip().splitlines()[-1]
+    assert rc == 1 and "Traceback" not in err and last.startswith("error: 1 of 2")
+    assert [r["status"] == "ok" for r in rows] == [True, False] and "not reached by any mu_wall" in rows[1]["status"]
+
+
+def test_ctrl_c_in_flow_curve_leaves_no_file(tmp_path, capsys, monkeypatch):
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr("flowthreshold.flows.flow_curve", interrupted)
+    rc, _, err = run(capsys, "flow-curve", "annular", "--sizes", "26", "--v", "1e-3", "--csv", str(tmp_path / "x.csv"))
+    assert rc == 130 and one_line(err) and list(tmp_path.iterdir()) == []

@@ -114,7 +114,7 @@ def test_registry_is_read_only_and_one_line_per_configuration():
 
 
 def test_public_api_is_small_and_importable():
-    assert len(ft.__all__) <= 32
+    assert len(ft.__all__) <= 36  # thresholds, any mu-field, steady flow, materials, results, errors
     for name in ft.__all__:
         assert getattr(ft, name) is not None
     with pytest.raises(AttributeError):

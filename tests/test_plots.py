@@ -62,3 +62,26 @@ def test_missing_matplotlib_says_how_to_install(monkeypatch):
     monkeypatch.setattr(builtins, "__import__", no_mpl)
     with pytest.raises(ft.InputError, match="pip install"):
         plots.require()
+
+
+def test_flow_curve_picture_has_plateaus_and_the_local_law():
+    from flowthreshold.flows import flow_curve
+
+    C = flow_curve("annular", [11.0, 26.0], v=np.geomspace(1e-5, 1e-1, 8))
+    fig = plots.flow_curve_figure(C)
+    ax = fig.axes[0]
+    assert ax.get_xscale() == "log"
+    dashed = sorted(line.get_ydata()[0] for line in ax.lines if line.get_linestyle() == "--")
+    assert dashed == pytest.approx(sorted(t for t, _ in C.thresholds.values()), rel=1e-12)
+    assert any(line.get_label() == "local rheology" for line in ax.lines)
+
+
+def test_profile_picture_axis_follows_the_configuration(tmp_path):
+    from flowthreshold.flows import flow
+
+    creeping = plots.profile_figure(flow("shear-gravity", 23.5, 0.33))
+    assert creeping.axes[0].get_yscale() == "log" and creeping.axes[0].get_ylim()[0] == plots.PROFILE_FLOOR
+    assert plots.profile_figure(flow("chute", 20, 0.45)).axes[0].get_yscale() == "linear"
+    path = tmp_path / "p.png"
+    plots.profile(flow("incline", 20, angle_deg=24), str(path))
+    assert path.stat().st_size > 1000

@@ -96,4 +96,29 @@ class Annular(SemiInfinite):
         return F
 
 
+    distance_text = "from the inner wall, r - R"
+    reference_text = "the inner wall's speed"
+    creeps = True
+    speed_text = "v = int mu g / r dr = (v_wall/R) sqrt(m/P_wall) (the inner wall rotates)"
+    extra_keys = ()
+
+    def local_speed(self, mu_wall, law):
+        """Linear law: g = (mu - mu_s)/(b mu), mu = mu_w (R/r)^2, out to mu = mu_s:
+        v = int (mu - mu_s)/(b r) dr = ((mu_w - mu_s) - mu_s ln(mu_w/mu_s)) / (2b)."""
+        if not law.affine:
+            return None
+        m = np.maximum(mu_wall, law.mu_s)
+        return ((m - law.mu_s) - law.mu_s * np.log(m / law.mu_s)) / (2.0 * law.b)
+
+    def speed_kernel(self, size):
+        return lambda t: 1.0 / (size + np.asarray(t, float))
+
+    def velocity(self, state, size):
+        """v_theta(r) = r int_r^Ro mu g / r' dr' (at rest at the outer wall or far out)."""
+        r = size + state.x
+        w = state.cumulative(state.shear_rate / r, from_right=True)
+        v = r * w
+        return state.x, v, float(v[0, 0])
+
+
 CONFIGURATION = Annular()

@@ -178,13 +178,21 @@ class Configuration:
         x = np.asarray(x, float)
         return e * self.shape(x, size) - mu_s * self.deficit(x, size)
 
+    def gap_field(self, x, e: float, size: float, material: Material) -> np.ndarray:
+        """mu_max - mu(x) at wall excess e: (mu_max - mu_wall) + mu_wall (1 - f), no
+        cancellation at the wall, where a law singular at mu_max (Jop) needs it."""
+        top = material.law.mu_max - material.mu_s
+        return (top - e) + (material.mu_s + e) * self.deficit(np.asarray(x, float), size)
+
     def problem(self, mu_wall: float, size: float, material: Material, walls: Walls) -> StabilityProblem:
         """The linear-stability problem of g = 0 at wall stress ratio ``mu_wall``."""
         left, right = self.ends(walls)
         e, mu_s = mu_wall - material.mu_s, material.mu_s
+        gap = (lambda x: self.gap_field(x, e, size, material)) if math.isfinite(material.law.mu_max) else None
         return StabilityProblem(lambda x: self.field(x, mu_wall, size), self.domain(size, walls), material,
                                 self.geometry, left, right, self.breakpoints(size, walls), self.singular_point(size),
-                                excess=lambda x: self.excess_field(x, e, size, mu_s), origin=self.origin(size))
+                                excess=lambda x: self.excess_field(x, e, size, mu_s), origin=self.origin(size),
+                                gap=gap)
 
     def family(self, size: float, material: Material, walls: Walls) -> Family:
         """The problems along the excess e = mu_wall - mu_s: mu - mu_s = e f - mu_s (1 - f),
@@ -196,7 +204,46 @@ class Configuration:
                       left, right, self.breakpoints(size, walls), self.singular_point(size),
                       affine=(lambda x: -mu_s * self.deficit(np.asarray(x, float), size), f),
                       derivative=lambda x, e: f(x), excess=lambda x, e: self.excess_field(x, e, size, mu_s),
-                      origin=self.origin(size))
+                      origin=self.origin(size),
+                      gap=(lambda x, e: self.gap_field(x, e, size, material))
+                      if math.isfinite(material.law.mu_max) else None)
+
+    # ---------------------------------------------------------------- steady flow
+    free_surface: bool = False
+    """Whether the pressure vanishes at the left end of :meth:`domain` (the incline's free surface)."""
+    speed_name: str = "v"
+    distance_text: str = "from the moving wall"
+    """Where a velocity profile's distance is measured from."""
+    reference_text: str = "the moving wall's speed"
+    """What a velocity profile is divided by (FlowResult.velocity_ratio)."""
+    creeps: bool = False
+    """Whether the flow decays over decades into a creeping region (drawn on a log axis)."""
+    speed_text: str = ""
+    """What the speed v of a steady flow is, in words (the definitions are in docs/model.md)."""
+
+    def pressure(self, size: float) -> Callable[[np.ndarray], np.ndarray] | None:
+        """p(x) = P/P_ref on the domain (None: uniform, p = 1)."""
+        return None
+
+    def speed_kernel(self, size: float) -> Callable[[np.ndarray], np.ndarray]:
+        """k(x) with the dimensionless speed v = int k mu g dx."""
+        raise NotImplementedError
+
+    def velocity(self, state, size: float) -> tuple[np.ndarray, np.ndarray, float]:
+        """(distance from the reference wall or surface, velocity, reference speed)
+        on the nodes of a steady state (velocity in units of d/t, like v)."""
+        raise NotImplementedError
+
+    extra_keys: tuple[str, ...] = ()
+    """The configuration-specific outputs of a steady flow (results.FLOW_EXTRAS)."""
+
+    def extras(self, state, size: float) -> dict[str, float | None]:
+        """Configuration-specific outputs of a steady flow (fixed keys in FlowResult)."""
+        return {}
+
+    def local_speed(self, mu_wall: np.ndarray, law) -> np.ndarray | None:
+        """v(mu_wall) of the local rheology (the large-size limit) in closed form, or None."""
+        return None
 
     def describe_walls(self, walls: Walls) -> str:
         text = f"bc = {walls.bc}"

@@ -191,4 +191,22 @@ class Chute(Configuration):
         return ("closed", "mpmath", "eigen")
 
 
+    distance_text = "from the side wall"
+    reference_text = "the centre-line speed"
+    speed_text = "v = (2/W) int_0^{W/2} mu g dx, the centre-line speed over the half width"
+    extra_keys = ("flow_rate",)
+
+    def speed_kernel(self, size):
+        return lambda y: np.full_like(np.asarray(y, float), 2.0 / size)
+
+    def velocity(self, state, size):
+        """u(y) = int_0^y mu g (y from the wall, at rest there), largest on the centre line."""
+        u = state.cumulative(state.shear_rate)
+        return state.x, u, float(u[-1, -1])
+
+    def extras(self, state, size):
+        """The flow rate through the whole width, 2 int_0^{W/2} u dy = 2 int_0^{W/2} (W/2 - y) mu g dy."""
+        return {"flow_rate": 2.0 * state.integral((0.5 * size - state.x) * state.shear_rate)}
+
+
 CONFIGURATION = Chute()

@@ -15,6 +15,10 @@ effect.  Routes: ``closed`` (exact, about a microsecond), ``eigen``.
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
+
 from .base import Walls
 from .uniform import UniformLayer
 
@@ -37,6 +41,31 @@ class Incline(UniformLayer):
 
     def dirichlet_ends(self, walls: Walls) -> int:
         return (walls.bc == "dirichlet") + (walls.surface == "dirichlet")
+
+
+    free_surface = True
+    speed_name = "surface_speed"
+    extra_keys = ("surface_speed", "mean_speed", "froude")
+    distance_text = "from the free surface"
+    reference_text = "the surface speed"
+    speed_text = ("u(0) = int_0^H mu g dz, the surface speed (z from the free surface; "
+                  "pressure p = z, velocities in sqrt(phi G d cos theta))")
+
+    def pressure(self, size):
+        return lambda z: np.asarray(z, float)
+
+    def speed_kernel(self, size):
+        return lambda z: np.ones_like(np.asarray(z, float))
+
+    def velocity(self, state, size):
+        u = state.cumulative(state.shear_rate, from_right=True)  # at rest on the base z = H
+        return state.x, u, float(u[0, 0])
+
+    def extras(self, state, size):
+        """Mean speed ubar = (1/H) int_0^H u dz = (1/H) int_0^H z mu g dz, and the
+        Froude number ubar / sqrt(H) (= ubar_phys / sqrt(phi G H cos theta))."""
+        mean = state.integral(state.x * state.shear_rate) / size
+        return {"mean_speed": mean, "froude": mean / math.sqrt(size)}
 
 
 CONFIGURATION = Incline()

@@ -13,6 +13,8 @@ every H.  Dirichlet (g = 0) gives g = sin(pi z/H) and
 
 from __future__ import annotations
 
+import numpy as np
+
 from .base import Walls
 from .uniform import UniformLayer
 
@@ -31,6 +33,20 @@ class PlanarShear(UniformLayer):
 
     def dirichlet_ends(self, walls: Walls) -> int:
         return 2 * (walls.bc == "dirichlet")
+
+
+    speed_text = "v = (1/H) int_0^H mu g dz, the moving wall's speed over H (z from the moving wall)"
+
+    def local_speed(self, mu_wall, law):
+        """g = S/(b mu) uniform, v = mu g = S(mu_wall)/b (exact at every H with Neumann walls)."""
+        return np.where(mu_wall > law.mu_s, law.source(mu_wall) / law.b, 0.0)
+
+    def speed_kernel(self, size):
+        return lambda z: np.full_like(np.asarray(z, float), 1.0 / size)
+
+    def velocity(self, state, size):
+        u = state.cumulative(state.shear_rate, from_right=True)  # the wall at z = H is at rest
+        return state.x, u, float(u[0, 0])
 
 
 CONFIGURATION = PlanarShear()

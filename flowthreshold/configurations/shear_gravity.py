@@ -92,4 +92,26 @@ class ShearGravity(SemiInfinite):
         return F
 
 
+    creeps = True
+    speed_text = "v = (1/l) int mu g dz = (v_wall/l) sqrt(m/P_wall) (z from the moving wall)"
+
+    def local_speed(self, mu_wall, law):
+        """Linear law: g = sqrt(p) (mu - mu_s)/(b mu) with mu = mu_w/p, p = 1 + z/l, out
+        to p = s^2 = mu_w/mu_s: v = (2 mu_s / 3b) (s - 1)^2 (2s + 1)."""
+        if not law.affine:
+            return None
+        s = np.sqrt(np.maximum(mu_wall, law.mu_s) / law.mu_s)
+        return 2.0 * law.mu_s / (3.0 * law.b) * (s - 1.0) ** 2 * (2.0 * s + 1.0)
+
+    def pressure(self, size):
+        return lambda z: 1.0 + np.asarray(z, float) / size
+
+    def speed_kernel(self, size):
+        return lambda z: np.full_like(np.asarray(z, float), 1.0 / size)
+
+    def velocity(self, state, size):
+        u = state.cumulative(state.shear_rate, from_right=True)  # at rest far from the wall (or at the far wall)
+        return state.x, u, float(u[0, 0])
+
+
 CONFIGURATION = ShearGravity()

@@ -587,22 +587,37 @@ def lowest_standard(form: Form) -> Eigen:
     return Eigen(value, scale, _normalise(g), (), form.unknowns)
 
 
-def lowest_near(form: Form, mu0: float, start: np.ndarray | None = None, steps: int = 4) -> Eigen:
-    """The lowest eigenpair by inverse iteration with the shift just below a close
-    estimate ``mu0`` (the coarser solve of the same mesh): the Cholesky factor of
-    a - s m exists only when s is below the lowest eigenvalue, and the iteration
-    then contracts by (mu_1 - s)/(mu_2 - s) ~ 1e-6 a step.  Falls back to
-    :func:`lowest` when the shift is not below it."""
+def lowest_near(form: Form, mu0: float, start: np.ndarray | None = None, steps: int = 4,
+                delta: float | None = None) -> Eigen:
+    """The lowest eigenpair by inverse iteration with the shift s = mu0 - delta just
+    below a close estimate ``mu0`` (default delta = 1e-6 |mu0|; dense or banded
+    Cholesky by size): the factor of a - s m exists only when s is below the lowest
+    eigenvalue, and the iteration then contracts by (mu_1 - s)/(mu_2 - s) a step.
+    Falls back to :func:`lowest` when the shift is not below it."""
+    import scipy.linalg as sla
     from scipy.linalg import lapack
 
     M = form.mass()
-    s = mu0 - 1e-6 * abs(mu0)
-    c, info = lapack.dpotrf(form.dense(s), lower=1)
-    if info != 0:
-        return lowest(form, k=1, polish=False)
+    s = mu0 - (1e-6 * abs(mu0) if delta is None else delta)
+    banded = form.unknowns > DENSE_MAX
+    if banded:
+        try:
+            cb = sla.cholesky_banded(form.banded(s), lower=True, check_finite=False)
+        except np.linalg.LinAlgError:
+            return lowest(form, k=1, polish=False)
+
+        def solve(r):
+            return sla.cho_solve_banded((cb, True), r, check_finite=False), 0
+    else:
+        c, info = lapack.dpotrf(form.dense(s), lower=1)
+        if info != 0:
+            return lowest(form, k=1, polish=False)
+
+        def solve(r):
+            return lapack.dpotrs(c, r, lower=1)
     x = np.ones(form.unknowns) if start is None else start
     for _ in range(steps):
-        x, info = lapack.dpotrs(c, M * x, lower=1)
+        x, info = solve(M * x)
         if info != 0 or not np.all(np.isfinite(x)):
             return lowest(form, k=1, polish=False)
         x = x / np.max(np.abs(x))

@@ -252,6 +252,8 @@ def design_flow(problem: StabilityProblem, pr: Probe, order: int, weight_tol: fl
     x0 = problem.singular
     if x0 is not None:
         target = np.minimum(target, np.maximum(0.5 * (xs - x0), H_MIN * length))
+    for pole, side in _gap_poles(problem, a, end):  # a law singular just beyond an end (Jop near mu_2)
+        target = np.minimum(target, np.maximum(0.5 * side * (xs - pole), H_MIN * length))
     target = np.minimum(target, length)
     env = _envelope(xs, target, GROWTH)
     li = np.nonzero(Ds <= LIVE_DECAY)[0]
@@ -259,6 +261,24 @@ def design_flow(problem: StabilityProblem, pr: Probe, order: int, weight_tol: fl
     edges = _walk(a, end, xs, env, problem.breakpoints, 1e-12 * length)
     mesh = _resolve_field(problem, Mesh(edges, order), xs, Ds, ell, 0.0, weight_tol, Ss)
     return Design(mesh, cut, cut_decay, core_span, live_span, xs, ell)
+
+
+def _gap_poles(problem: StabilityProblem, a: float, b: float) -> list[tuple[float, int]]:
+    """Where a law singular at mu_max (S ~ 1/(mu_max - mu)) would blow up just
+    beyond an end: the gap mu_max - mu extrapolated linearly to zero from each
+    end, kept when it lies within the domain's length of it.  Returns
+    (pole, +1 left of the domain / -1 right of it)."""
+    if problem.gap is None or not math.isfinite(problem.material.law.mu_max):
+        return []
+    out = []
+    length = b - a
+    h = 1e-6 * length
+    for end, inward, side in ((a, 1.0, 1), (b, -1.0, -1)):
+        g0, g1 = (float(np.asarray(problem.gap(np.array([end, end + inward * h])), float)[k]) for k in (0, 1))
+        slope = (g1 - g0) / h  # growth of the gap going inward
+        if g0 > 0 and slope > 0 and g0 / slope < length:
+            out.append((end - inward * g0 / slope, side))
+    return out
 
 
 def _envelope(x: np.ndarray, h: np.ndarray, slope: float) -> np.ndarray:

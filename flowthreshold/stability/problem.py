@@ -85,6 +85,10 @@ class StabilityProblem:
         mu(x) - mu_s computed without cancellation (where mu is close to mu_s
         forming it from ``field`` loses digits: 1e-7 relative at an excess of
         1e-9).  The source S is taken from it when given.
+    gap : callable, optional
+        mu_max - mu(x) computed without cancellation, for a law singular at
+        mu_max (Jop: S ~ 1/(mu_2 - mu)); forming it from the excess leaves
+        rounding noise of relative size eps mu_2/(mu_2 - mu), which no mesh resolves.
     origin : float
         Where x = 0 lies in the geometry's radius: the Laplacian's weight is
         (origin + x)^m.  A problem far from the origin (an annulus of inner
@@ -102,6 +106,7 @@ class StabilityProblem:
     singular_point: float | None = None
     excess: Callable[[np.ndarray], np.ndarray] | None = None
     origin: float = 0.0
+    gap: Callable[[np.ndarray], np.ndarray] | None = None
     m: int = dc_field(init=False)
 
     def __post_init__(self) -> None:
@@ -202,13 +207,18 @@ class StabilityProblem:
         """mu(x), checked finite and inside the law's range."""
         return self.material.law.mu_s + self.mu_excess(x)
 
+    def _gap(self, x: np.ndarray) -> np.ndarray | None:
+        if self.gap is None or not math.isfinite(self.material.law.mu_max):
+            return None
+        return np.broadcast_to(np.asarray(self.gap(np.asarray(x, float)), float), np.shape(x))
+
     def source(self, x: np.ndarray) -> np.ndarray:
-        """S(mu(x)), from the excess (no cancellation)."""
-        return np.asarray(self.material.law.source_excess(self.mu_excess(x)), float)
+        """S(mu(x)), from the excess (and the gap to mu_max when given): no cancellation."""
+        return np.asarray(self.material.law.source_excess(self.mu_excess(x), self._gap(x)), float)
 
     def dsource(self, x: np.ndarray) -> np.ndarray:
         """dS/dmu at mu(x)."""
-        return np.asarray(self.material.law.dsource_excess(self.mu_excess(x)), float)
+        return np.asarray(self.material.law.dsource_excess(self.mu_excess(x), self._gap(x)), float)
 
     def weight(self, x: np.ndarray) -> np.ndarray:
         """The geometry weight (origin + x)^m of the Laplacian's self-adjoint form."""

@@ -55,11 +55,14 @@ class Family:
     derivative: Callable[[np.ndarray, float], np.ndarray] | None = None
     excess: Callable[[np.ndarray, float], np.ndarray] | None = None
     origin: float = 0.0
+    gap: Callable[[np.ndarray, float], np.ndarray] | None = None
+    """mu_max - mu(x; p) without cancellation (see StabilityProblem.gap), optional."""
 
     def problem(self, p: float) -> StabilityProblem:
         ex = None if self.excess is None else (lambda x: self.excess(x, p))  # type: ignore[misc]
+        gap = None if self.gap is None else (lambda x: self.gap(x, p))  # type: ignore[misc]
         return StabilityProblem(lambda x: self.field(x, p), self.domain, self.material, self.geometry, self.bc_left,
-                                self.bc_right, self.breakpoints, self.singular_point, ex, self.origin)
+                                self.bc_right, self.breakpoints, self.singular_point, ex, self.origin, gap)
 
     def dmu(self, p: float) -> Callable[[np.ndarray], np.ndarray]:
         if self.derivative is not None:
