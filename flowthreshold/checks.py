@@ -124,3 +124,15 @@ def choice(name: str, value, allowed: Iterable[str]) -> str:
     if value not in allowed:
         raise InputError(f"{name}={value!r} is not allowed; allowed: {', '.join(allowed)}")
     return str(value)
+
+
+def wall_stress(cfg, mu_wall, angle):
+    """mu_wall from ``mu_wall`` or, on a configuration with an angle, from ``angle``
+    in degrees (its tangent); None when neither is given."""
+    if angle is not None:
+        if not cfg.angle:
+            raise InputError(f"angle_deg applies to incline only, not {cfg.name}; give mu_wall")
+        if mu_wall is not None:
+            raise InputError("give mu_wall or angle_deg, not both")
+        return math.tan(math.radians(angle_deg(angle)))
+    return mu_wall

@@ -21,6 +21,10 @@ from importlib import resources
 import numpy as np
 
 from .bench import BUDGET, MAX_REPEATS, machine
+from .configurations.annular import CONFIGURATION as ANNULAR
+from .configurations.base import Configuration
+from .configurations.chute import CONFIGURATION as CHUTE
+from .configurations.shear_gravity import CONFIGURATION as SHEAR_GRAVITY
 from .materials import DISKS
 
 A, MU_S, B = DISKS.A, DISKS.mu_s, DISKS.law.b
@@ -33,7 +37,7 @@ class FlowCase:
     speed kernel k(x), Neumann walls at 0 and L."""
 
     name: str
-    configuration: str
+    configuration: Configuration
     size: float
     mu_wall: float
     length: float
@@ -46,11 +50,11 @@ class FlowCase:
 
 
 CASES = (
-    FlowCase("sg-23.5-0.33-depth60", "shear-gravity", 23.5, 0.33, 60.0, lambda z: 0.33 / (1 + z / 23.5),
+    FlowCase("sg-23.5-0.33-depth60", SHEAR_GRAVITY, 23.5, 0.33, 60.0, lambda z: 0.33 / (1 + z / 23.5),
              lambda z: 1 + z / 23.5, lambda z: np.full_like(z, 1 / 23.5), kw=(("depth", 60.0),)),
-    FlowCase("ann-26-0.36-outer52", "annular", 26.0, 0.36, 26.0, lambda t: 0.36 * (26 / (26 + t)) ** 2,
+    FlowCase("ann-26-0.36-outer52", ANNULAR, 26.0, 0.36, 26.0, lambda t: 0.36 * (26 / (26 + t)) ** 2,
              lambda t: np.ones_like(t), lambda t: 1 / (26 + t), m=1, r0=26.0, kw=(("outer_radius", 52.0),)),
-    FlowCase("chute-20-0.40", "chute", 20.0, 0.40, 10.0, lambda x: 0.40 * x / 10, lambda x: np.ones_like(x),
+    FlowCase("chute-20-0.40", CHUTE, 20.0, 0.40, 10.0, lambda x: 0.40 * x / 10, lambda x: np.ones_like(x),
              lambda x: np.full_like(x, 2 / 20)),
 )
 

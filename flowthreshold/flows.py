@@ -146,13 +146,7 @@ def _setting(configuration, size, material, bc, surface, outer_radius, depth) ->
 
 
 def _excess(cfg: Configuration, material: Material, mu_wall, angle_deg) -> float:
-    if angle_deg is not None:
-        if not cfg.angle:
-            raise InputError(f"angle_deg applies to incline only, not {cfg.name}; give mu_wall")
-        if mu_wall is not None:
-            raise InputError("give mu_wall or angle_deg, not both")
-        mu_wall = math.tan(math.radians(checks.angle_deg(angle_deg)))
-    mu_wall = checks.number("mu_wall", mu_wall)
+    mu_wall = checks.number("mu_wall", checks.wall_stress(cfg, mu_wall, angle_deg))
     top = material.law.mu_max
     hi = top if math.isfinite(top) else material.mu_s + LINEAR_EXCESS_MAX
     if not 0 < mu_wall < hi:
@@ -257,7 +251,16 @@ def flow_curve(configuration: str | Configuration, sizes: float | Sequence[float
                 progress(done, total)
         points.extend(got[k] for k in range(len(controls)))
     walls = walls_for(cfg, material, bc, surface, outer_radius, depth, max(size_list))
-    return FlowCurve(cfg, walls, material, imposed, tuple(points), thresholds)
+    critical = None
+    if imposed == "mu_wall" and len(controls) == 1 and len(size_list) > 1:
+        from .thresholds import critical_size
+
+        try:
+            critical = critical_size(cfg, controls[0], material, bc=bc, surface=surface, outer_radius=outer_radius,
+                                     depth=depth).size
+        except FlowThresholdError:
+            critical = None  # outside the allowed size range: the curve is drawn against the size itself
+    return FlowCurve(cfg, walls, material, imposed, tuple(points), thresholds, critical)
 
 
 def local_flow_curve(configuration: str | Configuration, mu_wall: np.ndarray, material: Material = DISKS):

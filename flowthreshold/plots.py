@@ -202,14 +202,19 @@ def flow_curve_figure(C):
     controls = sorted({p.control for p in C.points})
     if C.imposed == "mu_wall" and len(controls) == 1:
         pts = [p.result for p in C.points if p.result is not None]  # no flow: v = 0 (below the critical size)
-        key = "froude" if cfg.angle else "v"
         ys = [r.extras.get("froude") if cfg.angle else r.v for r in pts]
-        ax.plot([r.size for r in pts], ys, "o-", ms=3)
-        ax.set_xlabel(f"${cfg.size_symbol}/d$")
-        ax.set_ylabel(r"$Fr = \bar u/\sqrt{gH}$" if key == "froude" else "$v$")
-        angle = f" (theta = {np.degrees(np.arctan(controls[0])):.4g} deg)" if cfg.angle else ""
-        ax.set_title(f"{cfg.title} ({cfg.describe_walls(C.walls)}): {cfg.wall_symbol} = {controls[0]:.6g}{angle}",
-                     fontsize=9)
+        hc = C.critical_size
+        xs = [r.size / hc if hc else r.size for r in pts]
+        ax.plot(xs, ys, "o-", ms=3)
+        sym = cfg.size_symbol
+        ax.set_xlabel(f"${sym}/{sym}_{{stop}}$" if hc and cfg.angle else (f"${sym}/{sym}_c$" if hc else f"${sym}/d$"))
+        if hc:
+            ax.axvline(1.0, color="0.5", ls=":", lw=1)
+        ax.set_ylabel(r"$Fr = \bar u/\sqrt{\phi G H \cos\theta}$" if cfg.angle else "$v$")
+        angle = f", theta = {np.degrees(np.arctan(controls[0])):.4g} deg" if cfg.angle else ""
+        crit = f", {sym}_{'stop' if cfg.angle else 'c'}/d = {hc:.5g}" if hc else ""
+        ax.set_title(f"{cfg.title} ({cfg.describe_walls(C.walls)})\n{cfg.wall_symbol} = {controls[0]:.6g}{angle}"
+                     f"{crit}", fontsize=9)
         fig.tight_layout()
         return fig
     colours = plt.get_cmap("viridis")(np.linspace(0, 0.85, max(len(sizes), 1)))
@@ -270,7 +275,7 @@ def profile_figure(r):
     ax.set_xlabel("distance / d (" + cfg.distance_text + ")")
     ax.set_ylabel("ratio")
     ax.legend(fontsize=8, frameon=False)
-    ax.set_title(f"{cfg.title}, {cfg.size_symbol}/d = {r.size:g}, {cfg.wall_symbol} = {r.mu_wall:.6g}: "
-                 f"v = {r.v:.4g}", fontsize=9)
+    ax.set_title(f"{cfg.title}, {cfg.size_symbol}/d = {r.size:g} ({cfg.describe_walls(r.walls)})\n"
+                 f"{cfg.wall_symbol} = {r.mu_wall:.6g}: v = {r.v:.4g}", fontsize=9)
     fig.tight_layout()
     return fig

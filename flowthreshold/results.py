@@ -390,6 +390,9 @@ class FlowCurve:
     imposed: str
     points: tuple[FlowPoint, ...]
     thresholds: dict
+    critical_size: float | None = None
+    """With one mu_wall and several sizes: the size below which it does not flow
+    (H_stop on the incline), when it lies in the allowed range."""
 
     COLUMNS = FlowResult.COLUMNS
 
@@ -411,9 +414,9 @@ class FlowCurve:
         return [dict(zip(self.COLUMNS, r, strict=True)) for r in self.rows()]
 
     def to_dict(self) -> dict[str, Any]:
+        thresholds = [{"size": s, "threshold": t[0], "threshold_error": t[1]} for s, t in self.thresholds.items()]
         return {"configuration": self.configuration.name, "imposed": self.imposed,
-                "thresholds": [{"size": s, "threshold": t[0], "threshold_error": t[1]} for s, t in
-                               self.thresholds.items()], "points": self.to_records()}
+                "critical_size": self.critical_size, "thresholds": thresholds, "points": self.to_records()}
 
     def to_csv(self, path) -> None:
         from .export import write_csv

@@ -153,12 +153,7 @@ def critical_size(configuration: str | Configuration, mu_wall: float | None = No
     cfg = configurations.get(configuration)
     walls = walls_for(cfg, material, bc, surface, outer_radius, depth)
     method = checks.choice("method", method, METHODS)
-    if angle_deg is not None:
-        if not cfg.angle:
-            raise InputError(f"angle_deg applies to incline only, not {cfg.name}; give mu_wall")
-        if mu_wall is not None:
-            raise InputError("give mu_wall or angle_deg, not both")
-        mu_wall = math.tan(math.radians(checks.angle_deg(angle_deg)))
+    mu_wall = checks.wall_stress(cfg, mu_wall, angle_deg)
     if mu_wall is None:
         raise InputError("give mu_wall (or angle_deg on the incline)")
     mu_wall = checks.number("mu_wall", mu_wall)

@@ -43,6 +43,19 @@ def generic_ratios():
     return out
 
 
+def flow_ratios():
+    from test_flow import FLOWS, _call  # the same calls the tests make
+
+    v_out, mu_out = [], []
+    for row in FLOWS.values():
+        cfg, size, mu_w, mat, kw = _call(row)
+        r = ft.flow(cfg, size, mu_w, mat, **kw)
+        v_out.append(abs(r.v - float(row["v"])) / r.v_error)
+        back = ft.flow(cfg, size, None, mat, v=float(row["v"]), **kw)
+        mu_out.append(abs((back.mu_wall - mat.mu_s) - (mu_w - mat.mu_s)) / back.mu_wall_error)
+    return v_out, mu_out
+
+
 def report(label, values):
     v = np.array(values)
     print(f"{label:46s} {v.size:4d} points  max {v.max():.3f}  > 1/10: {int(np.sum(v > 0.1)):3d}  "
@@ -60,6 +73,9 @@ def main():
                         ratios([r for r in THRESHOLDS if r["mu_s"] == "0.272" and not r["mu_2"]], method="eigen")))
     allv += list(report("extreme.csv, default route", ratios(EXTREME)))
     allv += list(report("generic.csv, growth rates", generic_ratios()))
+    v_r, mu_r = flow_ratios()
+    allv += list(report("flows.csv, v at mu_wall", v_r))
+    allv += list(report("flows.csv, mu_wall - mu_s at v", mu_r))
     report("all", allv)
     print(f"{time.perf_counter() - t0:.0f} s")
 

@@ -1,6 +1,7 @@
 """The work-precision benchmark on one configuration and one size (timing itself
 is not asserted: only that every route reports and the tool's own are exact)."""
 
+import flowthreshold as ft
 from flowthreshold.bench import cheb_competitor, references, run_bench, tables
 
 
@@ -17,3 +18,16 @@ def test_competitor_is_what_it_claims():
     """The yardstick (Chebyshev N = 40 + eig) is right at moderate sizes, within 1e-6."""
     ref = references()[("annular", 20.0)]
     assert abs(cheb_competitor("annular", 20.0) - ref) / ref < 1e-6
+
+
+def test_flow_bench_competitors_solve_the_same_problem():
+    """The hand-written competitors of bench --flow answer the problem the package
+    solves (their own accuracy: solve_bvp's tolerance, time stepping's O(dx^2))."""
+    from flowthreshold import flowbench
+
+    case = next(c for c in flowbench.CASES if c.configuration is ft.configurations.get("chute"))
+    ours = ft.flow(case.configuration, case.size, case.mu_wall).v
+    assert abs(flowbench.solve_bvp_competitor(case, 1e-10) - ours) < 1e-9 * ours
+    assert abs(flowbench.time_stepping_competitor(case) - ours) < 2e-2 * ours
+    refs = flowbench.references()
+    assert {c.name for c in flowbench.CASES} <= set(refs)

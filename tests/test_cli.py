@@ -343,3 +343,14 @@ def test_ctrl_c_in_flow_curve_leaves_no_file(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr("flowthreshold.flows.flow_curve", interrupted)
     rc, _, err = run(capsys, "flow-curve", "annular", "--sizes", "26", "--v", "1e-3", "--csv", str(tmp_path / "x.csv"))
     assert rc == 130 and one_line(err) and list(tmp_path.iterdir()) == []
+
+
+def test_locus_at_v_puts_the_plateau_beside_the_threshold(tmp_path, capsys):
+    path = tmp_path / "plateau.csv"
+    rc, _, err = run(capsys, "locus", "shear-gravity", "--sizes", "11.75,93.5", "--at-v", "1e-3", "--csv", str(path))
+    rows = list(csv.DictReader(path.read_text().splitlines()))
+    assert rc == 0 and len(rows) == 2 and rows[0]["flow_status"] == "ok"
+    above = [float(r["mu_wall_at_v"]) - float(r["threshold"]) for r in rows]
+    assert 0.002 < above[0] < above[1] < 0.009  # the DEM plateaus at v = 1e-3
+    rc, _, err = run(capsys, "locus", "annular", "--sizes", "26", "--b", "1.0")
+    assert rc == 2 and one_line(err) and "--at-v" in err
