@@ -628,6 +628,48 @@ def lowest_near(form: Form, mu0: float, start: np.ndarray | None = None, steps: 
     return Eigen(value, scale, _normalise(g), (), form.unknowns)
 
 
+def lowest_continued(form: Form, below: float, start: np.ndarray, maxit: int = 40) -> Eigen | None:
+    """The lowest eigenpair by inverse iteration from a neighbouring problem's
+    vector ``start`` (free unknowns) with the shift ``below``, a value under the
+    lowest eigenvalue (the Cholesky factor exists only then: if it does not, None),
+    iterated until the Rayleigh quotient settles to 16 eps of its terms; None if it
+    does not settle in ``maxit`` steps (the caller then uses :func:`lowest`)."""
+    import scipy.linalg as sla
+    from scipy.linalg import lapack
+
+    M = form.mass()
+    if form.unknowns > DENSE_MAX:
+        try:
+            cb = sla.cholesky_banded(form.banded(below), lower=True, check_finite=False)
+        except np.linalg.LinAlgError:
+            return None
+
+        def solve(r):
+            return sla.cho_solve_banded((cb, True), r, check_finite=False)
+    else:
+        c, info = lapack.dpotrf(form.dense(below), lower=1)
+        if info != 0:
+            return None
+
+        def solve(r):
+            return lapack.dpotrs(c, r, lower=1)[0]
+    x = np.array(start, float)
+    prev = math.inf
+    for _ in range(maxit):
+        x = solve(M * x)
+        if not np.all(np.isfinite(x)):
+            return None
+        x = x / np.max(np.abs(x))
+        g = form.full(x)
+        value, scale = form.quotient(g)
+        if abs(value - prev) <= 16 * EPS * scale:
+            if not value >= below:
+                return None
+            return Eigen(value, scale, _normalise(g), (), form.unknowns)
+        prev = value
+    return None
+
+
 def lowest_inverse(form: Form, upper: float, tol_bracket: float = 0.1, steps: int = 10) -> Eigen:
     """The lowest eigenpair of a positive definite pencil by shifted inverse
     iteration, without an eigensolver: the Cholesky factor of a - s m exists only

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..errors import ConvergenceError, InputError
 from ..numerics import errormodel as em
-from ..numerics.sem import DIRICHLET, NATURAL, End, Form, Mesh, lowest, nodeless
+from ..numerics.sem import DIRICHLET, NATURAL, End, Form, Mesh, lowest, lowest_continued, nodeless
 from . import mesh as meshing
 from .problem import StabilityProblem
 
@@ -320,11 +320,22 @@ def growth_rates(problems: list[StabilityProblem], rtol: float = 1e-8) -> list[E
         edges = np.unique(np.concatenate(meshes))
         keep = np.concatenate([[True], np.diff(edges) > 1e-12 * (edges[-1] - edges[0])])
         shared = Mesh(edges[keep], ORDER)
+    near = None
+    trail: list[float] = []
     for i, p in enumerate(problems):
         if out[i] is not None:
             continue
         try:
-            on = _on_mesh(p, shared, rtol) if shared is not None else None
+            on = None
+            if shared is not None:
+                on, c, f = _on_mesh_pair(p, shared, rtol, near=near)
+                if c is not None and f is not None:  # the next problem starts from this one's vectors
+                    trail = [*trail[-1:], c.value]
+                    step = abs(trail[-1] - trail[0]) if len(trail) > 1 else 0.0
+                    # below both this eigenvalue and the linear extrapolation to the next, with room
+                    pred = 2 * trail[-1] - trail[0] if len(trail) > 1 else trail[-1]
+                    below = min(pred, trail[-1]) - max(2.0 * step, 1e-3 * c.scale)
+                    near = (below, c.vector, f.vector)
             out[i] = on if on is not None else solve(p, rtol)[0]
         except FlowThresholdError as exc:
             out[i] = exc
@@ -332,25 +343,44 @@ def growth_rates(problems: list[StabilityProblem], rtol: float = 1e-8) -> list[E
 
 
 def _on_mesh(problem: StabilityProblem, mesh: Mesh, rtol: float, over: float = 1.0) -> EigenResult | None:
+    return _on_mesh_pair(problem, mesh, rtol, over)[0]
+
+
+def _on_mesh_pair(problem: StabilityProblem, mesh: Mesh, rtol: float, over: float = 1.0,
+                  near: tuple[float, np.ndarray, np.ndarray] | None = None) -> tuple[EigenResult | None, object, object]:
     """Growth rate on a given mesh at two degrees, or None if its estimate misses
     rtol (or, on an infinite end, the mode has not decayed to 1e-13 of its peak
-    in the last element before the mesh's end)."""
-    c = lowest(form(problem, mesh), k=1, polish=False)
-    f = lowest(form(problem, mesh.with_order(ORDER + CHECK)), k=2, polish=False)
+    in the last element before the mesh's end); with the coarse and fine Eigen.
+    ``near`` = (a shift below the lowest eigenvalue, coarse and fine vectors of a
+    neighbouring problem on this mesh): inverse iteration from them instead of the
+    eigensolver (a phase-grid row; the gap to the next eigenvalue is then not
+    computed)."""
+    c = f = None
+    fc, ff = form(problem, mesh), form(problem, mesh.with_order(ORDER + CHECK))
+    if near is not None:
+        below, vc, vf = near
+        c = lowest_continued(fc, below, vc[fc.free])
+        if c is not None:
+            f = lowest_continued(ff, c.value - max(1e-6 * abs(c.value), 64 * em.EPS * c.scale), vf[ff.free])
+    if c is None or f is None:
+        c = lowest(fc, k=1, polish=False)
+        f = lowest(ff, k=2, polish=False)
     lam = -f.value
     x = mesh.element_nodes()
     scale = max(float(np.max(np.abs(problem.source(x)))), f.scale)
     err = em.estimate(abs(f.value - c.value), em.rounding_quotient(f.scale, f.unknowns, over))
     if not err <= rtol * max(abs(lam), scale) or not nodeless(f.vector):
-        return None
+        return None, c, f
     if problem.infinite and float(np.max(np.abs(f.vector[-(ORDER + CHECK) - 1:]))) > 1e-13:
-        return None
+        return None, c, f
     nodes = mesh.with_order(ORDER + CHECK).nodes()
     g = f.vector.copy()
     for arr in (nodes, g):
         arr.setflags(write=False)
     big = np.nonzero(np.abs(g) >= 1e-6)[0]
     dom = (problem.domain[0], float(mesh.edges[-1])) if problem.infinite else problem.domain
+    gap_text = "" if f.others else "; the gap to the next eigenvalue was not computed"
     return EigenResult(lam, err, (lam,), nodes, g, f.unknowns, ORDER + CHECK, mesh.elements, dom,
                        float(nodes[int(np.argmax(np.abs(g)))]), (float(nodes[big[0]]), float(nodes[big[-1]])),
-                       f.gap, f.gap <= err, True, True, f"converged on a shared mesh: {mesh.elements} elements")
+                       f.gap, f.gap <= err, True, True,
+                       f"converged on a shared mesh: {mesh.elements} elements{gap_text}"), c, f
