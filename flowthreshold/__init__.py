@@ -22,6 +22,8 @@ _EXPORTS = {
     "configurations": None, "Configuration": "configurations.base", "Walls": "configurations.base",
     # steady flow above the threshold
     "flow": "flows", "flow_curve": "flows", "FlowResult": "results", "FlowCurve": "results",
+    # calibration
+    "fit": "calibration", "FitResult": "calibration",
     # any mu-field
     "StabilityProblem": "stability.problem", "BC": "stability.problem", "growth_rate": "stability.solver",
     "Family": "stability.threshold", "parameter_threshold": "stability.threshold",
@@ -40,6 +42,7 @@ __all__ = sorted(_EXPORTS)
 
 if TYPE_CHECKING:  # for type checkers and IDEs; at run time the names load on first use
     from . import configurations
+    from .calibration import FitResult, fit
     from .configurations.base import Configuration, Walls
     from .errors import ConvergenceError, FlowThresholdError, InputError, NoFlowError, NoThresholdError
     from .flows import flow, flow_curve

@@ -573,6 +573,47 @@ def flow_curve(
         raise typer.Exit(1)
 
 
+@app.command("fit")
+def fit_command(
+    data: Annotated[str, typer.Argument(help="CSV with a header: configuration, size, threshold (or angle_deg, H on "
+                                              "the incline), optional sigma, bc, depth, outer_radius, v.")],
+    fit: Annotated[str, typer.Option("--fit", help="Parameters to fit, comma-separated: A, mu_s, b.")] = "A",
+    configuration: Annotated[ConfigName | None, typer.Option(  # type: ignore[valid-type]
+        "--configuration", help="The configuration of rows without a configuration column.")] = None,
+    material: MaterialOpt = "disks", mu_s: MuSOpt = None, A: AOpt = None, b: BOpt = None,
+    csv: Annotated[str | None, typer.Option("--csv", help="Write the per-row residuals as CSV; '-' for stdout.")]
+    = None,
+    as_json: JsonOpt = False, plot: PlotOpt = None, quiet: QuietOpt = False,
+) -> None:
+    """Calibrate A (and mu_s, b) from measured thresholds, h_stop curves or DEM plateaus."""
+    from .calibration import fit as _fit
+    from .calibration import read_rows
+    from .plots import fit as plot_fit
+    from .report import fit_lines, fit_table
+
+    mat = _material(material, mu_s, A, b)
+    rows = read_rows(data, None if configuration is None else configuration.value)
+    out_csv, out_plot = _outputs(csv, plot)
+    with out_csv, out_plot, _Progress("fit", quiet, min_total=2) as prog:
+        F = _fit(rows, [p for p in fit.split(",") if p.strip()], mat, progress=prog)
+        if csv is not None:
+            from .export import csv_text
+
+            out_csv.write_text(csv_text(F.COLUMNS, F.residual_rows()))
+        if plot is not None:
+            plot_fit(F, plot, out=out_plot)
+    _warn(F.warnings)
+    _wrote(csv, quiet, "the residuals to ")
+    _wrote(plot, quiet)
+    if csv == "-":
+        return
+    if as_json:
+        _print_json(F.to_dict())
+    else:
+        _print_table(fit_table(F))
+        print("\n".join(fit_lines(F)))
+
+
 @app.command()
 def materials(as_json: JsonOpt = False) -> None:
     """List the material presets."""

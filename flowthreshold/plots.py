@@ -279,3 +279,51 @@ def profile_figure(r):
                  f"{cfg.wall_symbol} = {r.mu_wall:.6g}: v = {r.v:.4g}", fontsize=9)
     fig.tight_layout()
     return fig
+
+
+def fit(F, path: str, out: Output | None = None) -> None:
+    """Data and fitted model, residuals below, written to ``path``."""
+    _save(fit_figure(F), out or output(path))
+
+
+def fit_figure(F):
+    """Per configuration: the data (with error bars when sigma is given) against
+    size and the fitted threshold locus (dashed where rows carry a wall speed v:
+    the model value there is the finite-speed plateau, drawn as points); the
+    residuals against size below."""
+    from .thresholds import threshold
+
+    plt = require()
+    fig, (ax, axr) = plt.subplots(2, 1, figsize=(5.8, 6.0), sharex=True, gridspec_kw={"height_ratios": [3, 1.3]})
+    cfgs = list(dict.fromkeys(r.configuration for r in F.rows))
+    for k, cfg in enumerate(cfgs):
+        col = f"C{k}"
+        idx = [i for i, r in enumerate(F.rows) if r.configuration is cfg]
+        sz = np.array([F.rows[i].size for i in idx])
+        y = np.array([F.rows[i].value for i in idx])
+        err = None if F.rows[idx[0]].sigma is None else np.array([F.rows[i].sigma for i in idx])
+        ax.errorbar(sz, y, yerr=err, fmt="o", ms=4, color=col, label=f"{cfg.name} data", capsize=2)
+        grid = np.geomspace(sz.min() / 1.3, sz.max() * 1.3, 60)
+        walls = {"bc": F.rows[idx[0]].bc, "depth": F.rows[idx[0]].depth, "outer_radius": F.rows[idx[0]].outer_radius}
+        loc = []
+        for s in grid:
+            try:
+                loc.append(threshold(cfg, float(s), F.material, **walls).threshold)
+            except Exception:  # noqa: BLE001 - a size the model cannot evaluate is left out of the line
+                loc.append(np.nan)
+        ax.plot(grid, loc, "-", color=col, lw=1.4, label=f"{cfg.name} fitted threshold")
+        flows = [i for i in idx if F.rows[i].v is not None]
+        if flows:
+            ax.plot([F.rows[i].size for i in flows], [F.model[i] for i in flows], "x", color=col, ms=6,
+                    label=f"{cfg.name} model at the rows' v")
+        axr.plot(sz, F.residuals[idx], "o", ms=4, color=col)
+    axr.axhline(0.0, color="0.4", lw=0.8)
+    ax.set_xscale("log")
+    ax.set_ylabel(r"threshold ($\mu_w$ or $\tan\theta$)")
+    axr.set_ylabel("data - model")
+    axr.set_xlabel("size / d")
+    fitted = ", ".join(f"{n} = {F.parameters[n].value:.4g} ± {F.parameters[n].stderr:.1g}" for n in F.names)
+    ax.set_title(f"fit: {fitted}", fontsize=9)
+    ax.legend(fontsize=7, frameon=False)
+    fig.tight_layout()
+    return fig

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .materials import MATERIALS
 
 
@@ -184,3 +186,34 @@ def plateau_table(P):
                   f"{f.mu_wall_error:.1e}", "" if (f is None or r is None) else f"{f.mu_wall - r.threshold:.4e}",
                   status[:60])
     return t
+
+
+def fit_table(F):
+    """The fitted parameters, their errors and intervals."""
+    t = _table(f"fit of {', '.join(F.names)} to {len(F.rows)} rows ({F.material.describe()})")
+    for name in ("parameter", "value", "stderr", "95% (Wald)", "95% (profile)"):
+        t.add_column(name, justify="left" if name == "parameter" else "right")
+    for nm in F.names:
+        p = F.parameters[nm]
+        prof = "" if p.profile_ci95 is None else f"[{p.profile_ci95[0]:.6g}, {p.profile_ci95[1]:.6g}]"
+        t.add_row(nm, f"{p.value:.8g}", f"{p.stderr:.2e}", f"[{p.ci95[0]:.6g}, {p.ci95[1]:.6g}]", prof)
+    return t
+
+
+def fit_lines(F) -> list[str]:
+    """What follows the table: chi^2, the correlations, the worst residual, the trend."""
+    lines = []
+    if F.chi2_reduced is not None:
+        lines.append(f"chi2 = {F.chi2:.6g} on {F.dof} degrees of freedom (reduced {F.chi2_reduced:.4g})")
+    else:
+        lines.append(f"sum of squared residuals = {F.chi2:.6g} on {F.dof} degrees of freedom (no sigma: the errors "
+                     "are scaled by the residual variance)")
+    if len(F.names) > 1:
+        pairs = [f"{a}-{b} {F.correlation[i, j]:+.3f}" for i, a in enumerate(F.names) for j, b in enumerate(F.names)
+                 if j > i]
+        lines.append("correlation: " + ", ".join(pairs))
+    k = int(np.argmax(np.abs(F.residuals)))
+    r = F.rows[k]
+    lines.append(f"largest residual: {F.residuals[k]:+.3e} (row {r.line}: {r.configuration.name} size {r.size:g})")
+    lines.append(F.trend or "no trend of the residuals with size")
+    return lines

@@ -58,7 +58,7 @@ class Case:
     def __init__(self, name, config, size, mu_w, material, bc, extent, mu, p, kernel, m=0, origin=0, far=None,
                  surface=False, mean=None):
         self.name, self.config, self.size, self.bc = name, config, mp.mpf(size), bc
-        self.mu_w = mp.mpf(mu_w)
+        self.mu_w = mp.mpf(float(mu_w))  # the double the package is given, exactly
         self.material = material
         self.extent = extent  # a number (far wall), or "inf"
         self.mu, self.p, self.kernel, self.m, self.origin = mu, p, kernel, m, mp.mpf(origin)
@@ -304,25 +304,26 @@ def cases():
 
     def sg(name, ell, mu_w, bc="neumann", depth=None, material="disks", far=(110, 140)):
         ell = mp.mpf(ell)
-        C.append(Case(name, "shear-gravity", ell, mu_w, material, bc, depth or "inf", lambda x: mp.mpf(mu_w) / (1 + x / ell),
-                      lambda x: 1 + x / ell, lambda x: Series.const(1 / ell), far=list(far)))
+        C.append(Case(name, "shear-gravity", ell, mu_w, material, bc, depth or "inf",
+                      lambda x: mp.mpf(float(mu_w)) / (1 + x / ell), lambda x: 1 + x / ell,
+                      lambda x: Series.const(1 / ell), far=list(far)))
 
     def ann(name, R, mu_w, bc="neumann", outer=None, material="disks", far=(110, 140)):
         R = mp.mpf(R)
         C.append(Case(name, "annular", R, mu_w, material, bc, (outer - R) if outer else "inf",
-                      lambda x: mp.mpf(mu_w) * (R / (x + R)) ** 2, one, lambda x: 1 / (x + R), m=1, origin=R,
+                      lambda x: mp.mpf(float(mu_w)) * (R / (x + R)) ** 2, one, lambda x: 1 / (x + R), m=1, origin=R,
                       far=list(far)))
 
     def chute(name, W, mu_w, bc="neumann", material="disks"):
         W = mp.mpf(W)
         # posed from the centre line x in [0, W/2] (symmetry g' = 0 there), shooting from the centre to the wall:
         # the growing direction; kernel 2/W
-        C.append(Case(name, "chute", W, mu_w, material, bc, W / 2, lambda x: mp.mpf(mu_w) * x / (W / 2), one,
+        C.append(Case(name, "chute", W, mu_w, material, bc, W / 2, lambda x: mp.mpf(float(mu_w)) * x / (W / 2), one,
                       lambda x: Series.const(2 / W)))
 
     sg("sg-23.5-0.33", "23.5", "0.33")
     sg("sg-23.5-0.33-depth60", "23.5", "0.33", depth=mp.mpf(60))
-    sg("sg-93.5-0.30", "93.5", "0.30")
+    sg("sg-93.5-0.30", "93.5", "0.30", far=(160, 220))  # slower decay: mu reaches mu_s only at z = 9.6
     sg("sg-11.75-dirichlet", "11.75", "0.40", bc="dirichlet")
     sg("sg-2-0.8", "2", "0.8")
     ann("ann-26-0.36", "26", "0.36")
@@ -333,13 +334,20 @@ def cases():
     chute("chute-40-0.35-dirichlet", "40", "0.35", bc="dirichlet")
     for name, H, deg, mat in (("incline-20-24deg", "20", "24", "disks"), ("incline-5-30deg", "5", "30", "disks"),
                               ("incline-40-25deg-beads", "40", "25", "glass-beads")):
-        mu_w = mp.tan(mp.radians(mp.mpf(deg)))
+        mu_w = mp.mpf(float(mp.tan(mp.radians(mp.mpf(deg)))))  # tan(theta) as the double given to the package
         C.append(Case(name, "incline", H, mu_w, mat, "dirichlet", H, lambda x, m=mu_w: Series.const(m),
                       lambda x: x, one, surface=True, mean=True))
     return C
 
 
 def run(name):
+    try:
+        return _run(name)
+    except Exception as exc:  # one case failing must not lose the others
+        return name, exc, None
+
+
+def _run(name):
     case = next(c for c in cases() if c.name == name)
     with mp.workdps(DPS):
         if case.surface:
@@ -384,6 +392,9 @@ def main():
     with Pool(int(os.environ.get("WORKERS", "2"))) as pool:
         for name, v, mean in pool.imap_unordered(run, [c.name for c in todo]):
             case = next(c for c in todo if c.name == name)
+            if isinstance(v, Exception):
+                print(name, "FAILED:", v, flush=True)
+                continue
             with mp.workdps(DPS):
                 rows[case.name] = {"case": case.name, "configuration": case.config, "size": mp.nstr(case.size, 20),
                                    "bc": case.bc, "material": case.material, "mu_wall": mp.nstr(case.mu_w, 30),

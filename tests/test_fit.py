@@ -1,0 +1,129 @@
+"""Calibration (flowthreshold.calibration): exact recovery from the tool's own forward
+model, coverage of the 95% intervals over seeded noisy data sets, the empirical
+h_stop law of glass beads, and bad data files."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import flowthreshold as ft
+from flowthreshold.calibration import fit, read_rows, rows_from_records
+from flowthreshold.cli import main
+from flowthreshold.errors import InputError
+
+TRUE = ft.DISKS.with_overrides(A=0.8, mu_s=0.28)
+
+
+def _rows(material, plan, sigma=None, rng=None):
+    out = []
+    for cfg, sizes in plan:
+        for s in sizes:
+            y = ft.threshold(cfg, s, material).threshold
+            if rng is not None:
+                y += rng.normal(0.0, sigma)
+            row = {"configuration": cfg, "size": s, "threshold": y}
+            if sigma is not None:
+                row["sigma"] = sigma
+            out.append(row)
+    return out
+
+
+def test_exact_recovery_of_A_and_mu_s_from_four_configurations():
+    plan = [("incline", (5, 10, 20, 40)), ("annular", (11, 26, 51)), ("shear-gravity", (11.75, 23.5, 47)),
+            ("chute", (10, 20, 40))]
+    F = fit(_rows(TRUE, plan), ("A", "mu_s"))  # started from the disks preset, A = 0.9, mu_s = 0.272
+    assert F.parameters["A"].value == pytest.approx(0.8, rel=1e-8)
+    assert F.parameters["mu_s"].value == pytest.approx(0.28, rel=1e-8)
+    assert np.max(np.abs(F.residuals)) < 1e-10 and F.trend is None
+
+
+def test_exact_recovery_of_b_from_finite_speed_plateaus():
+    """b enters through rows with a wall speed v: the model value there is mu_wall
+    of the steady flow, not the threshold."""
+    mat = ft.DISKS.with_overrides(b=1.4)
+    rows = [{"configuration": "shear-gravity", "size": s, "v": v,
+             "threshold": ft.flow("shear-gravity", s, v=v, material=mat).mu_wall}
+            for s, v in ((11.75, 1e-3), (23.5, 1e-2), (47, 3e-2))]
+    F = fit(rows, ("b",))
+    assert F.parameters["b"].value == pytest.approx(1.4, rel=1e-8)
+    with pytest.raises(InputError, match="b enters only through flow rows"):
+        fit(_rows(TRUE, [("incline", (5, 10))]), ("b",))
+
+
+@pytest.mark.slow
+def test_intervals_cover_the_truth_at_their_level():
+    """200 seeded data sets (incline and Dirichlet planar shear, closed forms, sigma
+    = 0.002): the 95% intervals of A contain the truth in 90-98% of them, Wald and
+    profile alike; the reduced chi^2 averages 1."""
+    rng = np.random.default_rng(20261214)
+    plan = [("incline", (3, 5, 8, 12, 20, 30)), ("planar-shear", (4, 6, 9, 14))]
+    mat = TRUE
+    wald = prof = 0
+    chis = []
+    for _ in range(200):
+        data = _rows(mat, [(c, s) for c, s in plan[:1]], 0.002, rng)
+        data += [{"configuration": "planar-shear", "size": s, "bc": "dirichlet", "sigma": 0.002,
+                  "threshold": ft.threshold("planar-shear", s, mat, bc="dirichlet").threshold + rng.normal(0, 0.002)}
+                 for s in plan[1][1]]
+        F = fit(data, ("A", "mu_s"))
+        lo, hi = F.parameters["A"].ci95
+        wald += lo <= 0.8 <= hi
+        plo, phi = F.parameters["A"].profile_ci95
+        prof += plo <= 0.8 <= phi
+        chis.append(F.chi2_reduced)
+    assert 180 <= wald <= 196 and 180 <= prof <= 196, (wald, prof)
+    assert 0.85 < float(np.mean(chis)) < 1.15
+
+
+def test_the_empirical_hstop_law_of_glass_beads_is_fitted_with_its_trend():
+    """Pouliquen's h_stop law (Gray and Edwards 2014) at 21.5 to 30 deg: NGF's
+    H_stop ~ (tan theta - mu_s)^(-1/2) cannot follow its (tan theta - tan theta_1)^(-1),
+    and the fit says so."""
+    t1, t2 = math.tan(math.radians(20.90)), math.tan(math.radians(32.76))
+    recs = []
+    for ang in np.linspace(21.5, 30.0, 18):
+        t = math.tan(math.radians(float(ang)))
+        recs.append({"angle_deg": float(ang), "H": 1.65 * ((t2 - t1) / (t - t1) - 1)})
+    F = fit(rows_from_records(recs, "incline"), ("A",), ft.GLASS_BEADS)
+    assert 0.45 < F.parameters["A"].value < 0.65
+    assert F.trend is not None and "does not fit the whole range" in F.trend
+    lo, hi = F.parameters["A"].profile_ci95
+    assert lo < F.parameters["A"].value < hi
+
+
+@pytest.mark.parametrize("text,match", [
+    ("configuration,size,threshold\nannulus,26,0.35\n", "row 2: .*annulus"),
+    ("configuration,size\nannular,26\n", "row 2: no 'threshold'"),
+    ("configuration,size,threshold\nannular,twenty,0.35\n", "row 2: size='twenty' is not a number"),
+    ("configuration,size,threshold\nannular,26,0.36\nannular,-3,0.35\n", "row 3: size=-3 is out of range"),
+    ("configuration,size,threshold\nannular,26,0.25\n", "row 2: threshold=0.25 is below mu_s=0.272"),
+    ("configuration,size,threshold,sigma\nannular,26,0.36,0.01\nannular,11,0.42,\n", "sigma on every row"),
+    ("size,threshold\n26,0.36\n", "no configuration"),
+])
+def test_bad_data_files_are_one_line_exit_2(tmp_path, capsys, text, match):
+    path = tmp_path / "d.csv"
+    path.write_text(text)
+    rc = main(["fit", str(path), "--fit", "A"])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and "Traceback" not in err
+    assert __import__("re").search(match, err), err
+    with pytest.raises(InputError):
+        fit(read_rows(path), ("A",))
+
+
+def test_fit_json_schema_and_residual_csv(tmp_path, capsys):
+    path = tmp_path / "d.csv"
+    rows = _rows(TRUE, [("incline", (5, 10, 20, 40)), ("chute", (10, 20, 40))])
+    path.write_text("configuration,size,threshold\n" + "".join(f"{r['configuration']},{r['size']},{r['threshold']!r}\n"
+                                                             for r in rows))
+    out = tmp_path / "res.csv"
+    rc = main(["fit", str(path), "--fit", "A,mu_s", "--json", "--csv", str(out)])
+    d = json.loads(capsys.readouterr().out)
+    assert rc == 0 and set(d["parameters"]) == {"A", "mu_s"}
+    assert set(d["parameters"]["A"]) == {"value", "stderr", "ci95", "profile_ci95"}
+    assert set(d["parameters"]["mu_s"]) == {"value", "stderr", "ci95"}
+    assert d["chi2_reduced"] is None and d["trend"] is None and len(d["residuals"]) == 7
+    assert d["parameters"]["A"]["value"] == pytest.approx(0.8, rel=1e-8)
+    assert len(out.read_text().splitlines()) == 8
