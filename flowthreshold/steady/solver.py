@@ -661,6 +661,7 @@ def bordered(sys_: _System, target: float, g0: np.ndarray, p0: float, p_lo: floa
         gf[sys_.slave] = 0.0
     g, p = sys_.full(gf), p0
     prev = math.inf
+    stalls, worst = 0, 0.0
     for it in range(1, maxit + 1):
         co = sys_.coefficients(p)
         F = sys_.residual(g, co)
@@ -679,7 +680,14 @@ def bordered(sys_: _System, target: float, g0: np.ndarray, p0: float, p_lo: floa
         t = 1.0
         while not p_lo < p + t * dp <= p_hi and t > 1e-6:
             t *= 0.5
+        # towards a singular end of the law (Jop: S ~ 1/(mu_2 - mu)) close the gap to p_hi by at most
+        # a factor 10 a step, and keep the fluidity where it is large from dropping below a tenth of itself
+        if dp > 0 and p + t * dp > p_hi - 0.1 * (p_hi - p):
+            t = min(t, 0.9 * (p_hi - p) / dp)
         top = float(np.max(np.abs(g)))
+        big = (gf > 1e-6 * top) & (d > 0)
+        if big.any():
+            t = min(t, float(np.min(0.9 * gf[big] / d[big])))
         step = max(t * float(np.max(np.abs(d))) / top, abs(t * dp) / max(abs(p), 1e-300))
         gf = gf - t * d
         p = p + t * dp
@@ -688,8 +696,22 @@ def bordered(sys_: _System, target: float, g0: np.ndarray, p0: float, p_lo: floa
             return g, p, it, step
         if it >= 3 and step > 0.25 * prev and step <= 1e-7:
             return g, p, it, max(step, prev)
+        # steps that no longer contract, several times over, are the rounding floor (a wall layer of the
+        # Jop law near mu_2 amplifies it): stop there and report it as the noise, which the estimate carries
+        stalls = stalls + 1 if step > 0.25 * prev and t == 1.0 else 0
+        worst = max(worst, step) if stalls else 0.0
+        if stalls >= 4 and worst <= 1e-4:
+            return g, p, it, worst
         prev = step
     raise ConvergenceError(f"the imposed-speed Newton iteration did not converge in {maxit} steps")
+
+
+class _Redesign(ConvergenceError):
+    """The mesh does not carry the state at ``p`` (it was made for another parameter)."""
+
+    def __init__(self, p: float):
+        super().__init__(f"the steady state at parameter {p:.6g} is not resolved on this mesh")
+        self.p = p
 
 
 def _approach(sys_: _System, target: float, p: float, p_lo: float, p_hi: float,
@@ -702,7 +724,10 @@ def _approach(sys_: _System, target: float, p: float, p_lo: float, p_hi: float,
     g = None
     reached_top = False
     for _ in range(200):
-        sol = solve_state(sys_, sys_.coefficients(p), g)
+        try:
+            sol = solve_state(sys_, sys_.coefficients(p), g)
+        except ConvergenceError as exc:
+            raise _Redesign(p) from exc  # a mesh made for another parameter: the caller makes one for p
         g = sol.g
         if abs(sol.speed - target) <= close * target:
             return g, p
@@ -748,7 +773,13 @@ def at_speed(ff: FlowFamily, target: float, p_c: float, p_max: float, rtol: floa
             g0 = interpolate(start.mesh, g_pred, coarse.mesh)
         else:
             p0 = min(max(p_guess if p_guess is not None else p_c + 0.01 * (p_max - p_c), floor), p_max)
-            g0, p0 = _approach(coarse, target, p0, p_c, p_max)
+            try:
+                g0, p0 = _approach(coarse, target, p0, p_c, p_max)
+            except _Redesign as exc:
+                if _round == ROUNDS - 1:
+                    raise
+                resolved, start, p_guess = Resolved.design(ff, exc.p), None, exc.p
+                continue
         try:
             g, p, its, noise = bordered(coarse, target, g0, p0, p_c, p_max)
         except ConvergenceError:

@@ -324,14 +324,14 @@ def cases():
     sg("sg-23.5-0.33", "23.5", "0.33")
     sg("sg-23.5-0.33-depth60", "23.5", "0.33", depth=mp.mpf(60))
     sg("sg-93.5-0.30", "93.5", "0.30", far=(160, 220))  # slower decay: mu reaches mu_s only at z = 9.6
-    sg("sg-11.75-dirichlet", "11.75", "0.40", bc="dirichlet")
+    sg("sg-11.75-dirichlet", "11.75", "0.50", bc="dirichlet")  # above its Dirichlet threshold 0.464
     sg("sg-2-0.8", "2", "0.8")
     ann("ann-26-0.36", "26", "0.36")
     ann("ann-26-0.36-outer52", "26", "0.36", outer=52)
-    ann("ann-11-dirichlet-outer44", "11", "0.45", bc="dirichlet", outer=44)
+    ann("ann-11-dirichlet-outer44", "11", "0.75", bc="dirichlet", outer=44)  # threshold 0.653
     ann("ann-26-beads-0.60", "26", "0.60", material="glass-beads")
     chute("chute-20-0.40", "20", "0.40")
-    chute("chute-40-0.35-dirichlet", "40", "0.35", bc="dirichlet")
+    chute("chute-40-0.50-dirichlet", "40", "0.50", bc="dirichlet")  # threshold 0.444
     for name, H, deg, mat in (("incline-20-24deg", "20", "24", "disks"), ("incline-5-30deg", "5", "30", "disks"),
                               ("incline-40-25deg-beads", "40", "25", "glass-beads")):
         mu_w = mp.mpf(float(mp.tan(mp.radians(mp.mpf(deg)))))  # tan(theta) as the double given to the package
@@ -409,5 +409,22 @@ def main():
                     w.writerow(rows[n])
 
 
+BENCH_CASES = ("sg-23.5-0.33-depth60", "ann-26-0.36-outer52", "chute-20-0.40")
+BENCH_OUT = Path(__file__).resolve().parents[2] / "flowthreshold" / "data" / "flow_references.csv"
+"""The rows ``bench --flow`` measures against, copied into the package (it ships without tests/)."""
+
+
+def copy_bench_rows():
+    with OUT.open() as fh:
+        rows = {r["case"]: r for r in csv.DictReader(fh)}
+    with BENCH_OUT.open("w", newline="") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(["case", "v", "source"])
+        for name in BENCH_CASES:
+            if name in rows:
+                w.writerow([name, rows[name]["v"], "tests/data/flows.csv (make_flow_references.py)"])
+
+
 if __name__ == "__main__":
     main()
+    copy_bench_rows()
