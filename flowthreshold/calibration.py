@@ -73,6 +73,12 @@ def _cell(rec: dict, key: str, line: int, required: bool = False) -> float | Non
     return x
 
 
+def _required(rec: dict, key: str, line: int) -> float:
+    x = _cell(rec, key, line, True)
+    assert x is not None  # _cell raises for an empty required cell
+    return x
+
+
 def rows_from_records(records: Iterable[dict], configuration: str | Configuration | None = None,
                       first_line: int = 2) -> tuple[FitRow, ...]:
     """FitRows from dicts (CSV rows, pandas ``to_dict("records")``), validated: one
@@ -95,18 +101,18 @@ def rows_from_records(records: Iterable[dict], configuration: str | Configuratio
         if "angle_deg" in rec and rec.get("angle_deg") not in (None, ""):
             if not cfg.angle:
                 raise InputError(f"row {line}: angle_deg applies to incline only, not {cfg.name}")
-            ang = _cell(rec, "angle_deg", line, True)
+            ang = _required(rec, "angle_deg", line)
             if not 0 < ang < 90:
                 raise InputError(f"row {line}: angle_deg={ang:g} is out of range; allowed: 0 < angle_deg < 90")
             value = math.tan(math.radians(ang))
         else:
             if "threshold" not in rec and "mu_wall" not in rec:
                 raise InputError(f"row {line}: no 'threshold' (or 'mu_wall', 'angle_deg') column")
-            value = _cell(rec, "threshold" if "threshold" in rec else "mu_wall", line, True)
+            value = _required(rec, "threshold" if "threshold" in rec else "mu_wall", line)
         size_key = "size" if "size" in rec else ("H" if "H" in rec else None)
         if size_key is None:
             raise InputError(f"row {line}: no 'size' (or 'H') column")
-        size = _cell(rec, size_key, line, True)
+        size = _required(rec, size_key, line)
         if not size > 0:
             raise InputError(f"row {line}: {size_key}={size:g} is out of range; allowed: size > 0")
         if not value > 0:
@@ -205,10 +211,11 @@ def model_value(row: FitRow, material: Material) -> float:
     from .flows import flow
     from .thresholds import threshold
 
-    kw = {"bc": row.bc, "depth": row.depth, "outer_radius": row.outer_radius}
     if row.v is not None:
-        return flow(row.configuration, row.size, None, material, v=row.v, **kw).mu_wall
-    return threshold(row.configuration, row.size, material, **kw).threshold
+        return flow(row.configuration, row.size, None, material, v=row.v, bc=row.bc, depth=row.depth,
+                    outer_radius=row.outer_radius).mu_wall
+    return threshold(row.configuration, row.size, material, bc=row.bc, depth=row.depth,
+                     outer_radius=row.outer_radius).threshold
 
 
 class _Model:
@@ -261,8 +268,9 @@ def fit(data: Sequence[FitRow] | Iterable[dict], params: Sequence[str] = ("A",),
     from scipy.optimize import least_squares
 
     items = list(data)
-    rows = tuple(items) if items and all(isinstance(r, FitRow) for r in items) else \
-        rows_from_records(items, configuration)
+    rows: tuple[FitRow, ...] = tuple(r for r in items if isinstance(r, FitRow)) \
+        if items and all(isinstance(r, FitRow) for r in items) else \
+        rows_from_records([r for r in items if isinstance(r, dict)], configuration)
     names = tuple(dict.fromkeys(checks.choice("parameter", p.strip(), PARAMETERS) for p in params))
     if not names:
         raise InputError("no parameter to fit; allowed: one or more of A, mu_s, b")

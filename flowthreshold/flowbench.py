@@ -86,7 +86,7 @@ def references() -> dict[str, float]:
 
 def _median_time(fn: Callable[[], float]) -> tuple[float, float]:
     value = fn()  # warm-up
-    times = []
+    times: list[float] = []
     spent = 0.0
     while len(times) < MAX_REPEATS and (spent < BUDGET or len(times) < 3):
         t = time.perf_counter()
@@ -187,8 +187,8 @@ def run_flow_bench(progress: Callable[[int, int], None] | None = None) -> FlowBe
         add(case, "flowthreshold flow (rtol 1e-9)", lambda case=case, kw=kw: flow(
             case.configuration, case.size, case.mu_wall, **kw).v)
         speeds = np.geomspace(1e-5, 1e-1, 40)
-        add(case, "flowthreshold flow-curve, 40 speeds", lambda case=case, kw=kw, speeds=speeds: float(
-            flow_curve(case.configuration, case.size, v=speeds, **kw).points[0].result.mu_wall), curve=True)
+        add(case, "flowthreshold flow-curve, 40 speeds", lambda case=case, kw=kw, speeds=speeds: float(len(
+            flow_curve(case.configuration, case.size, v=speeds, **kw).failed)), curve=True)
         for tol in (1e-6, 1e-8, 1e-10):
             add(case, f"competitor: solve_bvp tol {tol:g}", lambda case=case, tol=tol: solve_bvp_competitor(case, tol))
         add(case, "competitor: explicit time stepping (thesis), dx 0.25",
@@ -202,10 +202,11 @@ def table(bench: FlowBench):
     t = Table(title="steady flow: relative error of v against wall time (warm median)")
     for name in ("case", "method", "relative error", "time", "x flowthreshold", "status"):
         t.add_column(name, justify="left" if name in ("case", "method", "status") else "right")
-    ours = {r.case: r.seconds for r in bench.rows if r.method.startswith("flowthreshold flow (")}
+    ours = {r.case: r.seconds for r in bench.rows if r.method.startswith("flowthreshold flow (") and r.seconds}
     for r in bench.rows:
-        ratio = "" if r.seconds is None or not ours.get(r.case) or r.method.startswith("flowthreshold flow-curve") \
-            else f"{r.seconds / ours[r.case]:.3g}"
+        mine = ours.get(r.case)
+        ratio = "" if r.seconds is None or mine is None or r.method.startswith("flowthreshold flow-curve") \
+            else f"{r.seconds / mine:.3g}"
         t.add_row(r.case, r.method, "" if r.relative_error is None else f"{r.relative_error:.1e}",
                   "" if r.seconds is None else (f"{r.seconds * 1e3:.3g} ms" if r.seconds < 10 else f"{r.seconds:.3g} s"),
                   ratio, r.status)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -52,7 +53,7 @@ class _Setting:
                 raise
             self.never = str(exc)
             self.e_c, self.e_c_error = math.inf, 0.0
-        self.resolved = None
+        self.resolved: Any = None  # steady.solver.Resolved: the mesh of the last solve, reused
         self._onset: tuple[float, float] | None = None
         top = material.law.mu_max - material.mu_s
         self.e_max = top * (1.0 - 1e-9) if math.isfinite(top) else LINEAR_EXCESS_MAX
@@ -187,8 +188,9 @@ def flow(configuration: str | Configuration, size: float, mu_wall: float | None 
     return st.at_excess(_excess(st.cfg, material, mu_wall, angle_deg), rtol)[0]
 
 
-def flow_curve(configuration: str | Configuration, sizes: float | Sequence[float], material: Material = DISKS, *,
-               v: Sequence[float] | None = None, mu_wall: Sequence[float] | float | None = None,
+def flow_curve(configuration: str | Configuration, sizes: float | Sequence[float] | np.ndarray,
+               material: Material = DISKS, *,
+               v: Sequence[float] | np.ndarray | None = None, mu_wall: Sequence[float] | np.ndarray | float | None = None,
                angle_deg: float | None = None, bc: str | None = None, surface: str | None = None,
                outer_radius: float | None = None, depth: float | None = None, rtol: float | None = None,
                progress: Progress | None = None) -> FlowCurve:

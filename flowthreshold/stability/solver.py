@@ -22,7 +22,7 @@ import numpy as np
 
 from ..errors import ConvergenceError, InputError
 from ..numerics import errormodel as em
-from ..numerics.sem import DIRICHLET, NATURAL, End, Form, Mesh, lowest, lowest_continued, nodeless
+from ..numerics.sem import DIRICHLET, NATURAL, Eigen, End, Form, Mesh, lowest, lowest_continued, nodeless
 from . import mesh as meshing
 from .problem import StabilityProblem
 
@@ -347,7 +347,8 @@ def _on_mesh(problem: StabilityProblem, mesh: Mesh, rtol: float, over: float = 1
 
 
 def _on_mesh_pair(problem: StabilityProblem, mesh: Mesh, rtol: float, over: float = 1.0,
-                  near: tuple[float, np.ndarray, np.ndarray] | None = None) -> tuple[EigenResult | None, object, object]:
+                  near: tuple[float, np.ndarray, np.ndarray] | None = None
+                  ) -> tuple[EigenResult | None, Eigen | None, Eigen | None]:
     """Growth rate on a given mesh at two degrees, or None if its estimate misses
     rtol (or, on an infinite end, the mode has not decayed to 1e-13 of its peak
     in the last element before the mesh's end); with the coarse and fine Eigen.
