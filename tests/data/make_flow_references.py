@@ -47,6 +47,8 @@ BLOWUP = mp.mpf(10) ** 6
 OUT = Path(os.environ.get("FLOWS_OUT", Path(__file__).with_name("flows.csv")))
 Series.n = 36
 
+# decimal material parameters: they differ from the package's doubles by ~1e-17, which moves S by
+# 1e-17/(mu_2 - mu) relative near the Jop law's limit; in these cases (mu_2 - mu >= 0.17) that is < 1e-16
 DISKS = {"mu_s": "0.272", "b": "1.168", "A": "0.9"}
 BEADS = {"mu_s": "0.3819", "mu_2": "0.6435", "I0": "0.279", "A": "0.48"}
 
