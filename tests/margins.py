@@ -29,7 +29,8 @@ def ratios(rows, **kw):
         bc, surface = walls_of(row)
         r = ft.threshold(row["configuration"], float(row["size"]), material_of(row), bc=bc, surface=surface, **kw)
         err = abs(r.excess - float(row["excess"]))
-        out.append(err / r.error_estimate if r.error_estimate > 0 else (0.0 if err == 0 else math.inf))
+        out.append((err / r.error_estimate if r.error_estimate > 0 else (0.0 if err == 0 else math.inf),
+                    err / abs(float(row["excess"]))))
     return out
 
 
@@ -39,7 +40,9 @@ def generic_ratios():
     out = []
     for name, (field, domain, kw) in CASES.items():
         r = ft.growth_rate(ft.StabilityProblem(field, domain, **kw), rtol=1e-10)
-        out.append(abs(r.growth_rate - float(GENERIC[name]["value"])) / r.error_estimate)
+        ref = float(GENERIC[name]["value"])
+        err = abs(r.growth_rate - ref)
+        out.append((err / r.error_estimate, err / max(abs(ref), 0.072)))
     return out
 
 
@@ -50,17 +53,21 @@ def flow_ratios():
     for row in FLOWS.values():
         cfg, size, mu_w, mat, kw = _call(row)
         r = ft.flow(cfg, size, mu_w, mat, **kw)
-        v_out.append(abs(r.v - float(row["v"])) / r.v_error)
+        err = abs(r.v - float(row["v"]))
+        v_out.append((err / r.v_error, err / float(row["v"])))
         back = ft.flow(cfg, size, None, mat, v=float(row["v"]), **kw)
-        mu_out.append(abs((back.mu_wall - mat.mu_s) - (mu_w - mat.mu_s)) / back.mu_wall_error)
+        err = abs((back.mu_wall - mat.mu_s) - (mu_w - mat.mu_s))
+        mu_out.append((err / back.mu_wall_error, err / (mu_w - mat.mu_s)))
     return v_out, mu_out
 
 
-def report(label, values):
-    v = np.array(values)
-    print(f"{label:46s} {v.size:4d} points  max {v.max():.3f}  > 1/10: {int(np.sum(v > 0.1)):3d}  "
-          f"> 1/3: {int(np.sum(v > 1 / 3))}  > 1: {int(np.sum(v > 1))}")
-    return v
+def report(label, pairs):
+    """pairs: (actual / estimate, relative error) per point."""
+    a = np.array(pairs)
+    v, rel = a[:, 0], a[:, 1]
+    print(f"{label:40s} {v.size:4d} points  worst rel. error {rel.max():.1e}  actual/estimate: max {v.max():.3f}  "
+          f"> 1/10: {int(np.sum(v > 0.1)):3d}  > 1/3: {int(np.sum(v > 1 / 3))}  > 1: {int(np.sum(v > 1))}")
+    return [tuple(x) for x in a]
 
 
 def main():

@@ -25,7 +25,8 @@ The speed functional v = int k mu g dx is integrated term by term with the
 series.  Columns: case, configuration, size, bc, material, mu_wall, extent (far
 wall or inf), v, and for the incline mean_speed (1/H int z mu g dz) as well.
 
-Run:  python tests/data/make_flow_references.py   (a few minutes on 2 cores)
+Run:  python tests/data/make_flow_references.py   (about 40 minutes on 2 cores; WORKERS=n sets the
+processes, FLOWS_OUT another output file; names on the command line run those cases only)
 """
 
 from __future__ import annotations
@@ -331,13 +332,16 @@ def cases():
     ann("ann-26-0.36", "26", "0.36")
     ann("ann-26-0.36-outer52", "26", "0.36", outer=52)
     ann("ann-11-dirichlet-outer44", "11", "0.75", bc="dirichlet", outer=44)  # threshold 0.653
-    ann("ann-26-beads-0.60", "26", "0.60", material="glass-beads")
+    # a Jop-law annulus (ann-26-beads-0.60) is not here: the shooting's bracket search finds no sign change
+    # of the wall condition for it; the Jop law's steady flows are checked against the exact first-integral
+    # quadrature of planar shear in tests/test_flow.py instead
     chute("chute-20-0.40", "20", "0.40")
     chute("chute-40-0.50-dirichlet", "40", "0.50", bc="dirichlet")  # threshold 0.444
-    for name, H, deg, mat in (("incline-20-24deg", "20", "24", "disks"), ("incline-5-30deg", "5", "30", "disks"),
-                              ("incline-40-25deg-beads", "40", "25", "glass-beads")):
+    # deeper inclines (H = 20 at 24 deg, H = 40 at 25 deg with glass beads) did not finish in 40 CPU-minutes
+    # each (the free-surface series steps are short); H = 5 checks the s = sqrt(z) map and the mean speed
+    for name, H, deg, mat in (("incline-5-30deg", "5", "30", "disks"),):
         mu_w = mp.mpf(float(mp.tan(mp.radians(mp.mpf(deg)))))  # tan(theta) as the double given to the package
-        C.append(Case(name, "incline", H, mu_w, mat, "dirichlet", H, lambda x, m=mu_w: Series.const(m),
+        C.append(Case(name, "incline", H, mu_w, mat, "dirichlet", mp.mpf(H), lambda x, m=mu_w: Series.const(m),
                       lambda x: x, one, surface=True, mean=True))
     return C
 
