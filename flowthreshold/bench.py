@@ -319,7 +319,7 @@ def plot(bench: Bench, path: str, out=None) -> None:
                    and r.relative_error is not None]
             if pts:
                 tt, ee = zip(*pts, strict=True)
-                ax.loglog(tt, ee, markers[k % len(markers)], label=m, alpha=0.8)
+                ax.loglog(tt, ee, markers[k % len(markers)], color=f"C{k % 10}", label=m, alpha=0.8)
         ax.set_title(name)
         ax.set_xlabel("wall time per threshold [s]")
         ax.grid(True, which="major", alpha=0.3)
