@@ -242,6 +242,14 @@ def phase(configuration: str | Configuration, mu_walls: Sequence[float] | np.nda
         except FlowThresholdError as exc:
             if isinstance(exc, InputError):
                 raise
+        closed = cfg.growth_rates(m_arr, s, material, w)
+        if closed is not None:  # a uniform layer: the exact formula, the whole row at once
+            lam[i], err[i] = closed
+            status.append(tuple("ok" for _ in m_arr))
+            done += m_arr.size
+            if progress is not None:
+                progress(done, lam.size)
+            continue
         row = growth_rates([cfg.problem(float(mw), s, material, w) for mw in m_arr], rtol)
         st = []
         for j, r in enumerate(row):

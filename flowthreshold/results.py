@@ -218,7 +218,9 @@ class PhaseGrid:
 
     ``growth_rate[i, j]`` at ``sizes[i]``, ``mu_walls[j]``, with its error;
     NaN and a ``status`` where a point could not be computed; ``thresholds[i]``
-    from the configuration's default route, to read the sign against."""
+    from the configuration's default route, to read the sign against;
+    ``resolution`` the unknowns of each solve (0 where the growth rate is a closed
+    form: the incline and planar shear)."""
 
     configuration: Configuration
     walls: Walls

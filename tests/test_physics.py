@@ -170,3 +170,23 @@ def test_laws_are_objects():
     assert jop.source_excess(1e-12) == pytest.approx(1e-12 * jop.dmu / (jop.dmu - 1e-12), rel=1e-15)
     assert jop.excess_for_source(float(jop.source_excess(0.05))) == pytest.approx(0.05, rel=1e-14)
     assert float(lin.local_fluidity(0.4)) == pytest.approx((0.4 - 0.272) / (1.168 * 0.4), rel=1e-15)
+
+
+@pytest.mark.parametrize("config,kw", [("incline", {}), ("incline", {"surface": "dirichlet"}),
+                                       ("planar-shear", {"bc": "dirichlet"}), ("planar-shear", {})])
+def test_phase_rows_of_a_uniform_layer_are_the_closed_form(config, kw):
+    """lambda = S(mu_w) - (k A/H)^2 on a uniform layer: the phase grid's rows against
+    the generic solver at every point, within its estimate, for both laws."""
+    import numpy as np
+
+    from flowthreshold.stability.solver import growth_rate
+
+    for mat, mus in ((ft.DISKS, np.linspace(0.28, 0.5, 5)), (ft.GLASS_BEADS, np.linspace(0.39, 0.6, 4))):
+        P = ft.phase(config, mus, np.array([3.0, 20.0, 150.0]), mat, **kw)
+        cfg = ft.configurations.get(config)
+        for i, s in enumerate(P.sizes):
+            w = cfg.walls(P.walls.bc, P.walls.surface, P.walls.outer, float(s))
+            for j, mw in enumerate(P.mu_walls):
+                r = growth_rate(cfg.problem(float(mw), float(s), mat, w), rtol=1e-12)
+                assert abs(P.growth_rate[i, j] - r.growth_rate) <= P.growth_rate_error[i, j] + r.error_estimate
+                assert P.resolution[i, j] == 0 and P.status[i][j] == "ok"

@@ -241,6 +241,13 @@ class Configuration:
         """Configuration-specific outputs of a steady flow (fixed keys in FlowResult)."""
         return {}
 
+    def growth_rates(self, mu_walls: np.ndarray, size: float, material: Material, walls: Walls
+                     ) -> tuple[np.ndarray, np.ndarray] | None:
+        """(growth rates, their estimates) of g = 0 at the given mu_wall values in closed
+        form where the configuration has one (a uniform layer), else None (the generic
+        solver then computes them)."""
+        return None
+
     def local_speed(self, mu_wall: np.ndarray, law) -> np.ndarray | None:
         """v(mu_wall) of the local rheology (the large-size limit) in closed form, or None."""
         return None
