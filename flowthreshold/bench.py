@@ -89,7 +89,7 @@ def references() -> dict[tuple[str, float], float]:
     return {(r["configuration"], float(r["size"])): float(r["excess"]) for r in csv.DictReader(text.splitlines())}
 
 
-class _Timeout(Exception):
+class _Timeout(TimeoutError):
     pass
 
 

@@ -195,14 +195,17 @@ def _outputs(csv: str | None, plot: str | None):
     return Output(csv, "csv"), (output(plot) if plot is not None else Output(None))
 
 
-def _locus_failures(loci) -> None:
-    from .report import failure_summary
+def _exit_on_failures(statuses: list[str], total: int) -> None:
+    """The one-line summary of the points that could not be computed, and exit 1."""
+    if statuses:
+        from .report import failure_summary
 
-    failed = [p for L in loci for p in L.failed]
-    if failed:
-        total = sum(len(L.points) for L in loci)
-        print(f"error: {failure_summary(len(failed), total, failed[0].status)}", file=sys.stderr)
+        print(f"error: {failure_summary(len(statuses), total, statuses[0])}", file=sys.stderr)
         raise typer.Exit(1)
+
+
+def _locus_failures(loci) -> None:
+    _exit_on_failures([p.status for L in loci for p in L.failed], sum(len(L.points) for L in loci))
 
 
 def _warn_points(loci) -> None:
@@ -322,7 +325,7 @@ def _plateau(name, grid, v, mat, bc, surface, outer_radius, depth, log, csv, as_
     from .checks import in_range
     from .loci import plateau
     from .plots import plateau as plot_plateau
-    from .report import failure_summary, plateau_table
+    from .report import plateau_table
 
     v = in_range("--at-v", v, 1e-12, 1e3)
     out_csv, out_plot = _outputs(csv, plot)
@@ -341,10 +344,7 @@ def _plateau(name, grid, v, mat, bc, surface, outer_radius, depth, log, csv, as_
         _print_json(P.to_dict())
     elif csv is None and plot is None:
         _print_table(plateau_table(P))
-    if P.failed:
-        first = P.failed[0]
-        print(f"error: {failure_summary(len(P.failed), 2 * len(P.locus.points), first.status)}", file=sys.stderr)
-        raise typer.Exit(1)
+    _exit_on_failures([p.status for p in P.failed], 2 * len(P.locus.points))
 
 
 @app.command()
@@ -414,12 +414,7 @@ def phase(
         _print_json(P.to_dict())
     elif csv is None and plot is None:
         _print_table(phase_table(P))
-    failed = [s for row in P.status for s in row if s != "ok"]
-    if failed:
-        from .report import failure_summary
-
-        print(f"error: {failure_summary(len(failed), P.growth_rate.size, failed[0])}", file=sys.stderr)
-        raise typer.Exit(1)
+    _exit_on_failures([s for row in P.status for s in row if s != "ok"], P.growth_rate.size)
 
 
 @app.command()
@@ -566,11 +561,7 @@ def flow_curve(
         _print_json(C.to_dict())
     elif csv is None and plot is None:
         _print_table(flow_curve_table(C))
-    if C.failed:
-        from .report import failure_summary
-
-        print(f"error: {failure_summary(len(C.failed), len(C.points), C.failed[0].status)}", file=sys.stderr)
-        raise typer.Exit(1)
+    _exit_on_failures([p.status for p in C.failed], len(C.points))
 
 
 @app.command("fit")

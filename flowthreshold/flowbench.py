@@ -6,8 +6,8 @@ it stops changing).  Errors are relative to the shipped references (the mpmath
 Taylor-shooting values of tests/data/flows.csv, copied to
 flowthreshold/data/flow_references.csv).  No terminal code here.
 
-Timing as in bench.py: a warm-up call, then repeats until BUDGET seconds are
-spent (at most MAX_REPEATS), the median reported.
+Timing by bench.timed: a warm-up call, then repeats until its budget is spent,
+the median reported; a call is bounded by TIMEOUT seconds.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from importlib import resources
 
 import numpy as np
 
-from .bench import BUDGET, MAX_REPEATS, machine
+from .bench import machine, timed
 from .configurations.annular import CONFIGURATION as ANNULAR
 from .configurations.base import Configuration
 from .configurations.chute import CONFIGURATION as CHUTE
@@ -28,6 +28,8 @@ from .configurations.shear_gravity import CONFIGURATION as SHEAR_GRAVITY
 from .materials import DISKS
 
 A, MU_S, B = DISKS.A, DISKS.mu_s, DISKS.law.b
+TIMEOUT = 120.0
+"""Seconds allowed per timed call."""
 
 
 @dataclass(frozen=True)
@@ -82,21 +84,6 @@ class FlowBench:
 def references() -> dict[str, float]:
     with resources.files("flowthreshold").joinpath("data/flow_references.csv").open() as fh:
         return {r["case"]: float(r["v"]) for r in csv.DictReader(fh)}
-
-
-def _median_time(fn: Callable[[], float]) -> tuple[float, float]:
-    value = fn()  # warm-up
-    times: list[float] = []
-    spent = 0.0
-    while len(times) < MAX_REPEATS and (spent < BUDGET or len(times) < 3):
-        t = time.perf_counter()
-        value = fn()
-        dt = time.perf_counter() - t
-        times.append(dt)
-        spent += dt
-        if dt > 5.0:
-            break
-    return value, float(np.median(times))
 
 
 def _source(mu):
@@ -173,7 +160,7 @@ def run_flow_bench(progress: Callable[[int, int], None] | None = None) -> FlowBe
     def add(case, method, fn, curve=False):
         nonlocal done
         try:
-            value, sec = _median_time(fn)
+            value, sec, _ = timed(fn, TIMEOUT)
             err = None if curve else abs(value - refs[case.name]) / refs[case.name]
             rows.append(FlowBenchRow(case.name, method, err, sec, "ok"))
         except (ArithmeticError, TimeoutError, ValueError) as exc:

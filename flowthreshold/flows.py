@@ -19,7 +19,7 @@ import numpy as np
 
 from . import checks, configurations
 from .configurations.base import Configuration, Walls
-from .errors import ConvergenceError, FlowThresholdError, InputError, NoFlowError, NoThresholdError
+from .errors import FlowThresholdError, InputError, NoFlowError, NoThresholdError
 from .materials import DISKS, Material
 from .results import FlowCurve, FlowPoint, FlowResult
 from .thresholds import default_rtol, solve, walls_for
@@ -72,17 +72,15 @@ class _Setting:
                 self._onset = onset(self.ff, self.e_c, self.resolved)
         return self._onset
 
-    def result(self, state, imposed: str, warnings=(), profile: bool = True) -> FlowResult:
+    def result(self, state, imposed: str, profile: bool = True) -> FlowResult:
         cfg, size = self.cfg, self.size
         slope, slope_err = self.onset()
         mu_wall = self.material.mu_s + state.parameter
         extras = dict(cfg.extras(state, size))
-        dist, vel, ref = cfg.velocity(state, size) if profile or cfg.free_surface else (None, None, 0.0)
-        if cfg.free_surface:
-            extras["surface_speed"] = state.speed
-        warn = tuple(warnings) + self.material.warnings_for(mu_wall, cfg.wall_symbol)
+        warn = self.material.warnings_for(mu_wall, cfg.wall_symbol)
         kw = {}
         if profile:
+            dist, vel, ref = cfg.velocity(state, size)
             kw = {"distance": dist, "g": state.g, "shear_rate": state.shear_rate, "velocity": vel,
                   "reference_speed": ref}
         return FlowResult(cfg, size, self.walls, self.material, mu_wall, state.parameter_error, state.speed,
@@ -99,7 +97,7 @@ class _Setting:
 
     # one state at an excess e (mu_wall given)
     def at_excess(self, e: float, rtol: float, start=None, profile: bool = True) -> tuple[FlowResult, object]:
-        from .steady.solver import steady
+        from .steady.solver import DoesNotFlow, steady
 
         if self.never is not None:
             return self.no_flow(e, "mu_wall", self.never), None
@@ -107,24 +105,20 @@ class _Setting:
             return self.no_flow(e, "mu_wall"), None
         try:
             state, self.resolved = steady(self.ff, e, rtol, self.resolved, start)
-        except ConvergenceError as exc:
-            if "does not flow" in str(exc) and e - self.e_c <= 4 * self.e_c_error:
+        except DoesNotFlow:
+            if e - self.e_c <= 4 * self.e_c_error:
                 return self.no_flow(e, "mu_wall", "mu_wall is within the threshold's error of it"), None
             raise
         return self.result(state, "mu_wall", profile=profile), state
 
     # one state at an imposed speed
-    def at_speed(self, v: float, rtol: float, start=None, guess: float | None = None,
-                 profile: bool = True) -> tuple[FlowResult, object]:
+    def at_speed(self, v: float, rtol: float, start=None, profile: bool = True) -> tuple[FlowResult, object]:
         from .steady.solver import at_speed
 
         if self.never is not None:
             raise NoFlowError(f"no speed can be imposed: {self.never}")
-        if guess is None:
-            slope, _ = self.onset()
-            guess = self.e_c + v / slope if slope > 0 else None
-            if guess is not None:
-                guess = min(guess, self.e_max)
+        slope, _ = self.onset()
+        guess = min(self.e_c + v / slope, self.e_max) if slope > 0 else None
         try:
             state, self.resolved = at_speed(self.ff, v, self.e_c, self.e_max, rtol, self.resolved, start, guess)
         except NoFlowError as exc:

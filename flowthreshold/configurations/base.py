@@ -211,7 +211,6 @@ class Configuration:
     # ---------------------------------------------------------------- steady flow
     free_surface: bool = False
     """Whether the pressure vanishes at the left end of :meth:`domain` (the incline's free surface)."""
-    speed_name: str = "v"
     distance_text: str = "from the moving wall"
     """Where a velocity profile's distance is measured from."""
     reference_text: str = "the moving wall's speed"
@@ -259,9 +258,6 @@ class Configuration:
         if walls.outer is not None and self.outer is not None:
             text += f"  {self.outer.name} = {walls.outer:g}"
         return text
-
-    def method_text(self) -> str:
-        return ", ".join(self.methods())
 
     def __repr__(self) -> str:
         return f"<configuration {self.name}>"

@@ -44,7 +44,6 @@ class Incline(UniformLayer):
 
 
     free_surface = True
-    speed_name = "surface_speed"
     extra_keys = ("surface_speed", "mean_speed", "froude")
     distance_text = "from the free surface"
     reference_text = "the surface speed"
@@ -62,10 +61,11 @@ class Incline(UniformLayer):
         return state.x, u, float(u[0, 0])
 
     def extras(self, state, size):
-        """Mean speed ubar = (1/H) int_0^H u dz = (1/H) int_0^H z mu g dz, and the
-        Froude number ubar / sqrt(H) (= ubar_phys / sqrt(phi G H cos theta))."""
+        """The surface speed u(0) (the speed v itself), the mean speed
+        ubar = (1/H) int_0^H u dz = (1/H) int_0^H z mu g dz, and the Froude number
+        ubar / sqrt(H) (= ubar_phys / sqrt(phi G H cos theta))."""
         mean = state.integral(state.x * state.shear_rate) / size
-        return {"mean_speed": mean, "froude": mean / math.sqrt(size)}
+        return {"surface_speed": state.speed, "mean_speed": mean, "froude": mean / math.sqrt(size)}
 
 
 CONFIGURATION = Incline()

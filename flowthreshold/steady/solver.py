@@ -444,7 +444,7 @@ def _start(sys_: _System, co: Coefficients):
         yield np.maximum(local, 1e-3 * top)
     lam, phi = sys_.ground_state(co)
     if not lam > 0:
-        raise ConvergenceError(f"the discretised problem does not flow at this parameter (growth rate {lam:.3g} <= 0)")
+        raise DoesNotFlow(f"the discretised problem does not flow at this parameter (growth rate {lam:.3g} <= 0)")
     cubic = float(co.cd @ (phi**3))
     if cubic > 0:
         yield (lam * float(sys_.form.rd @ (phi * phi)) / cubic) * phi
@@ -472,7 +472,7 @@ def solve_state(sys_: _System, co: Coefficients, start: np.ndarray | None = None
             last = ConvergenceError("the steady-flow iteration converged to a solution that is not positive")
             continue
         return _finish(sys_, co, g, its, noise)
-    raise last or ConvergenceError("no start for the steady-flow iteration (the problem does not flow)")
+    raise last or DoesNotFlow("no start for the steady-flow iteration (the problem does not flow)")
 
 
 def _finish(sys_: _System, co: Coefficients, g: np.ndarray, its: int, noise: float) -> _Solution:
@@ -704,6 +704,11 @@ def bordered(sys_: _System, target: float, g0: np.ndarray, p0: float, p_lo: floa
             return g, p, it, worst
         prev = step
     raise ConvergenceError(f"the imposed-speed Newton iteration did not converge in {maxit} steps")
+
+
+class DoesNotFlow(ConvergenceError):
+    """The discretised problem has no positive steady state at this parameter
+    (its growth rate is not positive: at or below the threshold)."""
 
 
 class _Redesign(ConvergenceError):
