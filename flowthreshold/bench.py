@@ -18,6 +18,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import resources
+from typing import TypeVar
 
 import numpy as np
 
@@ -26,8 +27,13 @@ from .configurations.chute import Chute
 from .errors import InputError
 from .materials import DISKS, Material
 
+T = TypeVar("T")
 BENCH_SIZES = (1.0, 20.0, 200.0, 2000.0, 1e5)
 LOCUS_GRID = (5.0, 500.0, 200)
+WIDE_LOCUS = (1.0, 1e5, 200)
+BIG_LOCUS = (1.0, 1e5, 10_000)
+PHASE_GRID = ((0.28, 0.5, 45), (5.0, 200.0, 40))
+"""mu_wall and size axes of the timed phase grid (the CLI's default grid)."""
 BUDGET = 0.3
 MAX_REPEATS = 25
 
@@ -56,10 +62,21 @@ class LocusTiming:
 
 
 @dataclass(frozen=True)
+class WorkTiming:
+    """A whole computation timed warm: a phase grid or a locus on another grid."""
+
+    configuration: str
+    work: str
+    seconds: float
+    note: str  # the routes used
+
+
+@dataclass(frozen=True)
 class Bench:
     rows: tuple[BenchRow, ...]
     loci: tuple[LocusTiming, ...]
     machine: str
+    work: tuple[WorkTiming, ...] = ()
 
     COLUMNS = ("configuration", "bc", "size", "method", "relative_error", "seconds", "repeats", "status")
 
@@ -93,7 +110,7 @@ class _Timeout(TimeoutError):
     pass
 
 
-def _with_timeout(fn: Callable[[], float], seconds: float) -> float:
+def _with_timeout(fn: Callable[[], T], seconds: float) -> T:
     def handler(signum, frame):
         raise _Timeout
 
@@ -106,7 +123,7 @@ def _with_timeout(fn: Callable[[], float], seconds: float) -> float:
         signal.signal(signal.SIGALRM, old)
 
 
-def timed(fn: Callable[[], float], timeout: float = 30.0) -> tuple[float, float, int]:
+def timed(fn: Callable[[], T], timeout: float = 30.0) -> tuple[T, float, int]:
     """(value, median warm seconds, repeats): a warm-up call first, always."""
     value = _with_timeout(fn, timeout)  # warm-up: imports, caches
     times: list[float] = []
@@ -217,7 +234,7 @@ def run_bench(names=None, sizes=BENCH_SIZES, timeout: float = 30.0, loci: bool =
         if not all((n, float(s)) in refs for n in names):
             raise InputError(f"size={s:g} has no shipped reference; allowed: {', '.join(f'{v:g}' for v in BENCH_SIZES)}")
     jobs = [(n, float(s), label, fn) for n in names for s in sizes for label, fn in _methods(n, float(s))]
-    total = len(jobs) + (len(names) if loci else 0)
+    total = len(jobs) + (2 * len(names) if loci else 0)
     rows = []
     for k, (name, size, label, fn) in enumerate(jobs):
         bc = configurations.get(name).walls().bc
@@ -245,7 +262,35 @@ def run_bench(names=None, sizes=BENCH_SIZES, timeout: float = 30.0, loci: bool =
             timings.append(LocusTiming(name, grid.size, sec, worst, L.route, csec, csec / sec if csec else None))
             if progress:
                 progress(len(jobs) + j + 1, total)
-    return Bench(tuple(rows), tuple(timings), machine())
+    work: list[WorkTiming] = []
+    if loci:
+        for j, name in enumerate(names):
+            work.extend(_work(name, timeout * 10))
+            if progress:
+                progress(len(jobs) + len(names) + j + 1, total)
+    return Bench(tuple(rows), tuple(timings), machine(), tuple(work))
+
+
+def _work(name: str, timeout: float) -> list[WorkTiming]:
+    """A phase grid (PHASE_GRID) and loci on WIDE_LOCUS and BIG_LOCUS, timed warm."""
+    from collections import Counter
+
+    from .loci import locus, phase
+
+    (m0, m1, nm), (s0, s1, ns) = PHASE_GRID
+    mus, sizes = np.linspace(m0, m1, nm), np.linspace(s0, s1, ns)
+    P, sec, _ = timed(lambda: phase(name, mus, sizes), timeout)
+    routes = ", ".join(f"{k} {v}" for k, v in Counter(m for row in P.method for m in row).items())
+    out = [WorkTiming(name, f"phase {nm} x {ns}", sec, routes)]
+    for lo, hi, n in (WIDE_LOCUS, BIG_LOCUS):
+        grid = np.geomspace(lo, hi, n)
+
+        def run(g: np.ndarray = grid):
+            return locus(name, g)
+
+        L, sec, _ = timed(run, timeout)
+        out.append(WorkTiming(name, f"locus, {n} sizes {lo:g}..{hi:g}", sec, L.route))
+    return out
 
 
 def _locus_time(locus, name: str, grid) -> Callable[[], float]:
@@ -295,6 +340,13 @@ def tables(bench: Bench) -> list:
                        L.route, "" if L.competitor_seconds is None else _ms(L.competitor_seconds),
                        "" if L.speedup is None else f"{L.speedup:,.0f}x")
         out.append(lt)
+    if bench.work:
+        wt = Table(title="whole computations (warm, in-process; default walls, disks)")
+        for col in ("configuration", "work", "time", "routes"):
+            wt.add_column(col, no_wrap=col != "routes")
+        for w in bench.work:
+            wt.add_row(w.configuration, w.work, _ms(w.seconds), w.note)
+        out.append(wt)
     return out
 
 

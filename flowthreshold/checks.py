@@ -7,6 +7,8 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 
+import numpy as np
+
 from .errors import InputError
 
 SCALED_SIZE_RANGE = (1e-4, 1e15)
@@ -96,7 +98,15 @@ def size(value, A: float, symbol: str = "size") -> float:
 
 
 def sizes(values: Iterable, A: float, symbol: str = "size") -> list[float]:
-    out = [size(v, A, symbol) for v in values]
+    """Every value checked as :func:`size` (an array is checked at once; the first
+    value out of range is reported by the scalar check)."""
+    if isinstance(values, np.ndarray) and values.dtype.kind == "f" and values.ndim == 1:
+        lo, hi = SCALED_SIZE_RANGE
+        with np.errstate(invalid="ignore"):
+            bad = ~(np.isfinite(values) & (values > 0) & (values / A >= lo) & (values / A <= hi))
+        out = [size(v, A, symbol) for v in values.tolist()] if np.any(bad) else values.tolist()
+    else:
+        out = [size(v, A, symbol) for v in values]
     if not out:
         raise InputError("the size list is empty; allowed: one or more sizes > 0")
     return out

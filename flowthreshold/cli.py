@@ -13,10 +13,16 @@ import sys
 from enum import Enum
 from typing import Annotated, Any
 
-import typer
+# One BLAS thread unless the user set otherwise, before numpy loads: every problem here
+# is a small dense or banded one, and with two threads on a 2-core machine dense
+# solves of n >= 64 were measured 2-40x slower at random (README, "Speed").
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-from . import __version__
-from .configurations import METHODS, REGISTRY
+import typer  # noqa: E402
+
+from . import __version__  # noqa: E402
+from .configurations import METHODS, REGISTRY  # noqa: E402
 
 app = typer.Typer(
     name="flowthreshold",

@@ -10,11 +10,11 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from . import checks, configurations
-from .configurations.base import METHODS, Configuration, Solve
+from .configurations.base import METHODS, Configuration
 from .errors import FlowThresholdError, InputError
 from .materials import DISKS, Material
 from .numerics import errormodel as em
-from .results import Locus, LocusPoint, PhaseGrid, PlateauLocus
+from .results import Locus, LocusArrays, LocusPoint, PhaseGrid, PlateauLocus
 from .thresholds import default_rtol, result, solve, walls_for
 
 Progress = Callable[[int, int], None]
@@ -43,18 +43,20 @@ def locus(configuration: str | Configuration, sizes: Sequence[float] | np.ndarra
     computed is kept with its reason in ``status`` (``Locus.failed``)."""
     cfg = configurations.get(configuration)
     grid = size_grid() if sizes is None else np.atleast_1d(np.asarray(sizes, dtype=float))
-    checks.sizes(grid.tolist(), material.A, cfg.size_symbol)
+    checks.sizes(grid, material.A, cfg.size_symbol)
     walls = walls_for(cfg, material, bc, surface, outer_radius, depth, float(np.max(grid)) if outer_radius else None)
     method = checks.choice("method", method, METHODS)
     tol = checks.rtol(rtol) if rtol is not None else default_rtol(cfg, material, walls, method)
     route_name = "per-point"
-    batch = _interpolated(cfg, grid, material, walls, method, tol)
-    if batch is not None:
-        route_name = f"chebyshev interpolation in log(size), {batch[0].resolution} nodes"
-    else:
-        batch = _batch(cfg, grid, material, walls, method, tol)
-        if any(b is not None for b in batch):
-            route_name = "vectorised"
+    arrays = _interpolated(cfg, grid, material, walls, method, tol)
+    if arrays is not None:
+        if progress is not None:
+            progress(grid.size, grid.size)
+        return Locus(cfg, walls, material, arrays,
+                     f"chebyshev interpolation in log(size), {arrays.resolution} nodes")
+    batch = _batch(cfg, grid, material, walls, method, tol)
+    if any(b is not None for b in batch):
+        route_name = "vectorised"
     points = []
     for i, s in enumerate(grid):
         s = float(s)
@@ -108,7 +110,7 @@ CHECKS = 4
 
 
 def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, walls, method: str,
-                  tol: float) -> list | None:
+                  tol: float) -> LocusArrays | None:
     """The locus from solves at Chebyshev nodes in t = log(size), interpolating
     y(t) = log(excess) - power t (smooth, and flat at large sizes, where the excess
     follows size^power).  Per point: relative error estimate = SAFETY x (the
@@ -165,10 +167,9 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
         return None
     t_all = np.log(grid)
     e_all = np.exp(chebfit.evaluate(c, t_all, a, b) + power * t_all)
-    err = est * e_all
-    method_name = "interpolated"
-    return [result(cfg, float(s), material, walls, Solve(float(ex), float(er), method_name, n))
-            for s, ex, er in zip(grid, e_all, err, strict=True)]
+    if not np.all(np.isfinite(e_all) & (e_all > 0)):
+        return None
+    return LocusArrays(grid, e_all, est * e_all, "interpolated", n)
 
 
 def _batch(cfg: Configuration, grid: np.ndarray, material: Material, walls, method: str, tol: float) -> list:
@@ -211,8 +212,10 @@ def phase(configuration: str | Configuration, mu_walls: Sequence[float] | np.nda
           sizes: Sequence[float] | np.ndarray, material: Material = DISKS, *, bc: str | None = None,
           surface: str | None = None, outer_radius: float | None = None, depth: float | None = None,
           rtol: float = 1e-8, progress: Progress | None = None) -> PhaseGrid:
-    """Growth rate of g = 0 at every (size, mu_wall) (generic solver, one shared
-    mesh per size row), with the threshold locus beside it.  ``rtol`` is on
+    """Growth rate of g = 0 at every (size, mu_wall), with the threshold locus beside
+    it: per size row the configuration's own route where it has one (a closed form;
+    a pencil in its natural coordinate on one mesh for the row), else the generic
+    solver on one shared mesh per row; ``PhaseGrid.method`` says which.  ``rtol`` is on
     lambda relative to the size of the operator's terms."""
     from .stability.solver import growth_rates
 
@@ -221,7 +224,7 @@ def phase(configuration: str | Configuration, mu_walls: Sequence[float] | np.nda
     m_arr = np.atleast_1d(np.asarray(mu_walls, float))
     if s_arr.size == 0 or m_arr.size == 0:
         raise InputError("the phase grid is empty; allowed: one or more sizes and mu_wall values")
-    checks.sizes(s_arr.tolist(), material.A, cfg.size_symbol)
+    checks.sizes(s_arr, material.A, cfg.size_symbol)
     top = material.law.mu_max
     for mw in m_arr:
         checks.in_range("mu_wall", mw, 0.0, top, lo_open=True, hi_open=True)
@@ -231,7 +234,7 @@ def phase(configuration: str | Configuration, mu_walls: Sequence[float] | np.nda
     err = np.full_like(lam, math.nan)
     res = np.zeros(lam.shape, int)
     thr = np.full(s_arr.size, math.nan)
-    status = []
+    status, methods = [], []
     done = 0
     for i, s in enumerate(s_arr):
         s = float(s)
@@ -242,26 +245,30 @@ def phase(configuration: str | Configuration, mu_walls: Sequence[float] | np.nda
         except FlowThresholdError as exc:
             if isinstance(exc, InputError):
                 raise
-        closed = cfg.growth_rates(m_arr, s, material, w)
-        if closed is not None:  # a uniform layer: the exact formula, the whole row at once
-            lam[i], err[i] = closed
-            status.append(tuple("ok" for _ in m_arr))
-            done += m_arr.size
+        st = ["ok"] * m_arr.size
+        own = cfg.growth_rates(m_arr, s, material, w, rtol)  # the configuration's route for the row
+        left = list(range(m_arr.size))
+        how = ["eigen"] * m_arr.size
+        if own is not None:
+            lam[i], err[i] = own[0], own[1]
+            left = [j for j in left if not np.isfinite(lam[i, j])]
+            res[i] = np.where(np.isfinite(lam[i]), own[2], 0)
+            how = ["eigen" if j in left else ("closed" if own[2] == 0 else "pencil") for j in range(m_arr.size)]
+            done += m_arr.size - len(left)
             if progress is not None:
                 progress(done, lam.size)
-            continue
-        row = growth_rates([cfg.problem(float(mw), s, material, w) for mw in m_arr], rtol)
-        st = []
-        for j, r in enumerate(row):
-            if isinstance(r, Exception):
-                st.append(_reason(r))
-            else:
-                lam[i, j], err[i, j], res[i, j] = r.growth_rate, r.error_estimate, r.resolution
-                st.append("ok")
-            done += 1
-            if progress is not None:
-                progress(done, lam.size)
+        if left:
+            row = growth_rates([cfg.problem(float(m_arr[j]), s, material, w) for j in left], rtol)
+            for j, r in zip(left, row, strict=True):
+                if isinstance(r, Exception):
+                    st[j] = _reason(r)
+                else:
+                    lam[i, j], err[i, j], res[i, j] = r.growth_rate, r.error_estimate, r.resolution
+                done += 1
+                if progress is not None:
+                    progress(done, lam.size)
         status.append(tuple(st))
+        methods.append(tuple(how))
     for a in (s_arr, m_arr, lam, err, res, thr):
         a.setflags(write=False)
-    return PhaseGrid(cfg, walls, material, s_arr, m_arr, lam, err, res, thr, tuple(status))
+    return PhaseGrid(cfg, walls, material, s_arr, m_arr, lam, err, res, thr, tuple(status), tuple(methods))

@@ -75,6 +75,17 @@ class ThresholdResult:
                "threshold", "excess", "error_estimate", "relative_error", "theta_deg", "theta_deg_error", "method",
                "resolution", "status", "warning")
 
+    @classmethod
+    def of(cls, cfg: Configuration, size: float, walls: Walls, material: Material, excess: float, error: float,
+           method: str, resolution: int | None) -> ThresholdResult:
+        """The result for a computed excess, with its remarks (a threshold outside the
+        law's fitted range; no size effect)."""
+        value = material.mu_s + excess
+        warn = material.warnings_for(value, cfg.wall_symbol)
+        if cfg.no_size_effect(walls):
+            warn += ("no size effect with Neumann conditions everywhere: the threshold is mu_s at every size",)
+        return cls(cfg, size, walls, material, value, excess, error, method, resolution, warn)
+
     @property
     def relative_error(self) -> float:
         """Estimated relative error of ``excess`` (0 where the excess is exactly 0)."""
@@ -140,18 +151,32 @@ class LocusPoint:
 
 
 @dataclass(frozen=True)
+class LocusArrays:
+    """A locus evaluated at once (an interpolant over the sizes): the excess and its
+    absolute error at every size, all finite, with the route's method and resolution."""
+
+    sizes: np.ndarray
+    excess: np.ndarray
+    errors: np.ndarray
+    method: str
+    resolution: int | None
+
+
+@dataclass(frozen=True)
 class Locus:
     """Thresholds of one configuration over a set of sizes.
 
     ``points`` hold every size in order; a point that could not be computed has
     ``result`` None and its reason in ``status``.  The arrays (``sizes``,
     ``thresholds``, ``excess``, ``error_estimates``) are NaN there.  ``route``
-    says how the locus was computed."""
+    says how the locus was computed.  ``given`` is the points, or the arrays of a
+    locus evaluated at once (then the points are made when first asked for: a
+    10,000-point locus costs its arrays, not 10,000 objects)."""
 
     configuration: Configuration
     walls: Walls
     material: Material
-    points: tuple[LocusPoint, ...]
+    given: tuple[LocusPoint, ...] | LocusArrays = field(repr=False)
     route: str = "per-point"
     sizes: np.ndarray = field(init=False, repr=False)
     thresholds: np.ndarray = field(init=False, repr=False)
@@ -161,16 +186,32 @@ class Locus:
     COLUMNS = ThresholdResult.COLUMNS
 
     def __post_init__(self) -> None:
-        def arr(attr):
-            a = np.array([getattr(p.result, attr) if p.result is not None else math.nan for p in self.points], float)
-            a.setflags(write=False)
-            return a
+        g = self.given
+        if isinstance(g, LocusArrays):
+            s, ex, er = (np.array(a, float) for a in (g.sizes, g.excess, g.errors))
+        else:
+            def arr(attr):
+                return np.array([getattr(p.result, attr) if p.result is not None else math.nan for p in g], float)
 
-        s = np.array([p.size for p in self.points], float)
-        s.setflags(write=False)
-        object.__setattr__(self, "sizes", s)
-        for name, attr in (("thresholds", "threshold"), ("excess", "excess"), ("error_estimates", "error_estimate")):
-            object.__setattr__(self, name, arr(attr))
+            s = np.array([p.size for p in g], float)
+            ex, er = arr("excess"), arr("error_estimate")
+        thr = self.material.mu_s + ex
+        for name, a in (("sizes", s), ("thresholds", thr), ("excess", ex), ("error_estimates", er)):
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+
+    @property
+    def points(self) -> tuple[LocusPoint, ...]:
+        g = self.given
+        if not isinstance(g, LocusArrays):
+            return g
+        made = self.__dict__.get("_points")
+        if made is None:
+            c, w, m = self.configuration, self.walls, self.material
+            made = tuple(LocusPoint(s, ThresholdResult.of(c, s, w, m, e, r, g.method, g.resolution))
+                         for s, e, r in zip(g.sizes.tolist(), g.excess.tolist(), g.errors.tolist(), strict=True))
+            object.__setattr__(self, "_points", made)
+        return made
 
     @property
     def results(self) -> tuple[ThresholdResult, ...]:
@@ -220,7 +261,9 @@ class PhaseGrid:
     NaN and a ``status`` where a point could not be computed; ``thresholds[i]``
     from the configuration's default route, to read the sign against;
     ``resolution`` the unknowns of each solve (0 where the growth rate is a closed
-    form: the incline and planar shear)."""
+    form: the incline and planar shear); ``method`` which route gave each value:
+    ``closed`` (a formula), ``pencil`` (the configuration's own pencil in its
+    natural coordinate, one mesh per row) or ``eigen`` (the generic solver)."""
 
     configuration: Configuration
     walls: Walls
@@ -232,9 +275,11 @@ class PhaseGrid:
     resolution: np.ndarray
     thresholds: np.ndarray
     status: tuple[tuple[str, ...], ...]
+    method: tuple[tuple[str, ...], ...]
 
     COLUMNS = ("configuration", "size_symbol", "size", "mu_wall", "bc", "surface", "outer_radius", "depth",
-               *MATERIAL_KEYS, "growth_rate", "growth_rate_error", "flows", "threshold", "resolution", "status")
+               *MATERIAL_KEYS, "growth_rate", "growth_rate_error", "flows", "threshold", "resolution", "method",
+               "status")
 
     @property
     def flows(self) -> np.ndarray:
@@ -252,7 +297,8 @@ class PhaseGrid:
                      **head, "growth_rate": lam if ok else None,
                      "growth_rate_error": float(self.growth_rate_error[i, j]) if ok else None,
                      "flows": bool(lam > 0) if ok else None, "threshold": float(self.thresholds[i]),
-                     "resolution": int(self.resolution[i, j]) if ok else None, "status": self.status[i][j]}
+                     "resolution": int(self.resolution[i, j]) if ok else None,
+                     "method": self.method[i][j] if ok else None, "status": self.status[i][j]}
                 out.append([d[k] for k in self.COLUMNS])
         return out
 

@@ -43,7 +43,7 @@ def walls_for(cfg: Configuration, material: Material, bc=None, surface=None, out
 
 def default_rtol(cfg: Configuration, material: Material, walls: Walls, method: str) -> float:
     routes = [r.method for r in cfg.routes(material, walls)]
-    generic = method == "eigen" or (method == "auto" and routes[0] == "eigen")
+    generic = method == "eigen" or (method == "auto" and (routes[0] == "eigen" or not material.law.affine))
     return EIGEN_RTOL if generic else DEFAULT_RTOL
 
 
@@ -84,13 +84,9 @@ def solve(cfg: Configuration, size: float, material: Material, walls: Walls, met
 
 
 def result(cfg: Configuration, size: float, material: Material, walls: Walls, s: Solve) -> ThresholdResult:
-    value = material.mu_s + s.excess
-    if not (math.isfinite(value) and math.isfinite(s.error) and s.excess >= 0):
+    if not (math.isfinite(s.excess) and math.isfinite(s.error) and s.excess >= 0):
         raise ConvergenceError(f"{cfg.name}: no finite threshold at {cfg.size_symbol}/d={size:g}")
-    warn = material.warnings_for(value, cfg.wall_symbol)
-    if cfg.no_size_effect(walls):
-        warn += ("no size effect with Neumann conditions everywhere: the threshold is mu_s at every size",)
-    return ThresholdResult(cfg, size, walls, material, value, s.excess, s.error, s.method, s.resolution, warn)
+    return ThresholdResult.of(cfg, size, walls, material, s.excess, s.error, s.method, s.resolution)
 
 
 def threshold(configuration: str | Configuration, size: float, material: Material = DISKS, *, bc: str | None = None,

@@ -61,6 +61,21 @@ def flow_ratios():
     return v_out, mu_out
 
 
+def growth_ratios():
+    from test_phase import GROWTH
+
+    out = []
+    groups = sorted({(r["configuration"], r["bc"], float(r["size"])) for r in GROWTH})
+    for config, bc, size in groups:
+        sub = [r for r in GROWTH if (r["configuration"], r["bc"], float(r["size"])) == (config, bc, size)]
+        P = ft.phase(config, [float(r["mu_wall"]) for r in sub], [size], bc=bc)
+        for j, r in enumerate(sub):
+            ref = float(r["growth_rate"])
+            err = abs(float(P.growth_rate[0, j]) - ref)
+            out.append((err / float(P.growth_rate_error[0, j]), err / abs(ref)))
+    return out
+
+
 def report(label, pairs):
     """pairs: (actual / estimate, relative error) per point."""
     a = np.array(pairs)
@@ -80,6 +95,7 @@ def main():
                         ratios([r for r in THRESHOLDS if r["mu_s"] == "0.272" and not r["mu_2"]], method="eigen")))
     allv += list(report("extreme.csv, default route", ratios(EXTREME)))
     allv += list(report("generic.csv, growth rates", generic_ratios()))
+    allv += list(report("growth.csv, phase-grid growth rates", growth_ratios()))
     v_r, mu_r = flow_ratios()
     allv += list(report("flows.csv, v at mu_wall", v_r))
     allv += list(report("flows.csv, mu_wall - mu_s at v", mu_r))

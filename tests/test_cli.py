@@ -227,7 +227,7 @@ def test_messages_name_values_as_users_write_them(capsys):
 
 def test_library_errors_do_not_speak_in_command_line_flags():
     msgs = []
-    for call in (lambda: ft.threshold("annular", 26, ft.GLASS_BEADS, method="spectral"),
+    for call in (lambda: ft.threshold("annular", 26, ft.GLASS_BEADS, method="mpmath"),
                  lambda: ft.parameter_threshold(ft.Family(lambda x, p: p * p + 0 * x, (0.0, 1.0), "p")),
                  lambda: ft.threshold("chute", 10, outer_radius=5)):
         with pytest.raises(ft.FlowThresholdError) as exc:
@@ -354,3 +354,17 @@ def test_locus_at_v_puts_the_plateau_beside_the_threshold(tmp_path, capsys):
     assert 0.002 < above[0] < above[1] < 0.009  # the DEM plateaus at v = 1e-3
     rc, _, err = run(capsys, "locus", "annular", "--sizes", "26", "--b", "1.0")
     assert rc == 2 and one_line(err) and "--at-v" in err
+
+
+def test_the_command_line_pins_blas_to_one_thread_unless_told_otherwise():
+    import os
+    import subprocess
+    import sys
+
+    code = "import flowthreshold.cli, os; print(os.environ['OPENBLAS_NUM_THREADS'], os.environ['OMP_NUM_THREADS'])"
+    env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["1", "1"]
+    env["OPENBLAS_NUM_THREADS"] = "2"
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["2", "1"]

@@ -360,3 +360,27 @@ def test_convergence_failure_is_never_called_converged():
     with pytest.raises(ConvergenceError) as exc:
         ft.growth_rate(StabilityProblem(lambda x: 0.3 + 0.05 * np.tanh(x - 5), (0.0, 10.0)), rtol=1e-15)
     assert exc.value.attained is not None and 1e-15 < exc.value.attained < 1e-12
+
+
+@pytest.mark.parametrize("config", ["annular", "shear-gravity"])
+@pytest.mark.parametrize("bc,size", [("neumann", 1.0), ("neumann", 3.0), ("neumann", 30.0), ("neumann", 1e4),
+                                     ("dirichlet", 10.0), ("dirichlet", 1e3)])
+def test_jop_law_spectral_route_agrees_with_the_generic_solver(config, bc, size):
+    """The Jop law's own route (Newton on the growth rate of the u-pencil, the mesh
+    graded into the wall layer of the source's pole) against the generic solver in
+    x (its own mesh design and cut): the difference within estimate / MARGIN plus
+    the generic solver's own estimate."""
+    from flowthreshold.numerics.errormodel import MARGIN
+
+    own = ft.threshold(config, size, ft.GLASS_BEADS, bc=bc)
+    gen = ft.threshold(config, size, ft.GLASS_BEADS, bc=bc, method="eigen")
+    assert own.method == "spectral"
+    assert abs(own.excess - gen.excess) <= own.error_estimate / MARGIN + gen.error_estimate
+    assert own.relative_error <= 1e-10
+
+
+def test_jop_law_without_a_threshold_is_left_to_the_generic_solver():
+    """Dirichlet at l = 2: no threshold below mu_2; the own route steps aside and the
+    generic solver says so (NoThresholdError, never a number)."""
+    with pytest.raises(NoThresholdError):
+        ft.threshold("shear-gravity", 2.0, ft.GLASS_BEADS, bc="dirichlet")

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..materials import Material
 from .base import Outer, Walls, infinite
-from .semi_infinite import SemiInfinite
+from .semi_infinite import CUT_DECAY, SemiInfinite
 
 
 class Annular(SemiInfinite):
@@ -70,13 +70,28 @@ class Annular(SemiInfinite):
     def airy_length(self, size, material):
         return (2.0 * material.mu_s * (size / material.A) ** 2) ** (-1.0 / 3.0)
 
-    def decay(self, U, size, material, e):
-        P, mu_s, mu_w = size / material.A, material.mu_s, material.mu_s + e
-        w2 = mu_s * math.exp(2.0 * U) - mu_w
-        if w2 <= 0:
-            return 0.0
-        w, sq = math.sqrt(w2), math.sqrt(mu_w)
-        return P * (w - sq * math.atan(w / sq))
+    def cut_from(self, size, material, a, mu_w):
+        """The decay exponent beyond the turning point is P (w - sqrt(mu_w) atan(w/sqrt(mu_w))),
+        w = sqrt(a e^{2u} - mu_w): w from Newton's method (from above: the function is
+        convex and increasing, so every iterate is at or beyond the root), then u."""
+        P = size / material.A
+        mu_w = np.asarray(mu_w, float)
+        sq = np.sqrt(mu_w)
+        target = CUT_DECAY / P
+        w = target + 0.5 * math.pi * sq  # phi(w) >= w - sq pi/2: above the root
+        for _ in range(60):
+            phi = w - sq * np.arctan(w / sq) - target
+            step = phi * (w * w + mu_w) / (w * w)
+            w = w - step
+            if np.all(np.abs(step) <= 1e-12 * w):
+                break
+        return np.maximum(0.5 * np.log((w * w + mu_w) / np.asarray(a, float)), 0.0)
+
+    def field_u(self, u):
+        return np.exp(-2.0 * u), -np.expm1(-2.0 * u)
+
+    def growth_weight(self, u, size, material):
+        return (size / material.A) ** 2 * np.exp(2.0 * u)
 
     def charfun(self, size, material, walls):
         """Eq. (3.16): -2 K'_{i alpha}(x) = K_{i alpha - 1}(x) + K_{i alpha + 1}(x) (Neumann) or K_{i alpha}(x)."""

@@ -240,11 +240,12 @@ class Configuration:
         """Configuration-specific outputs of a steady flow (fixed keys in FlowResult)."""
         return {}
 
-    def growth_rates(self, mu_walls: np.ndarray, size: float, material: Material, walls: Walls
-                     ) -> tuple[np.ndarray, np.ndarray] | None:
-        """(growth rates, their estimates) of g = 0 at the given mu_wall values in closed
-        form where the configuration has one (a uniform layer), else None (the generic
-        solver then computes them)."""
+    def growth_rates(self, mu_walls: np.ndarray, size: float, material: Material, walls: Walls, rtol: float
+                     ) -> tuple[np.ndarray, np.ndarray, int] | None:
+        """(growth rates, their estimates, unknowns per solve: 0 for a formula) of g = 0 at the given mu_wall values by the
+        configuration's own route where it has one (a closed form, a pencil in its own
+        coordinate), meeting ``rtol`` relative to the operator's terms; NaN marks a
+        point it leaves to the generic solver, None the whole row."""
         return None
 
     def local_speed(self, mu_wall: np.ndarray, law) -> np.ndarray | None:

@@ -31,6 +31,8 @@ from ..errors import ConvergenceError
 from ..materials import Material
 from ..numerics import errormodel as em
 from ..numerics import roots
+from ..numerics.pencil import family_row_within
+from ..numerics.sem import DIRICHLET, NATURAL, Form, Mesh
 from ..numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1, mp_root
 from .base import Configuration, Route, Solve, Walls, eigen_route
 
@@ -152,6 +154,32 @@ class Chute(Configuration):
             if np.isfinite(err[j]) and e[j] > 0:
                 out[i] = Solve(float(e[j]), float(err[j]), "closed", None)
         return out
+
+    def growth_rates(self, mu_walls: np.ndarray, size: float, material: Material, walls: Walls, rtol: float
+                     ) -> tuple[np.ndarray, np.ndarray, int] | None:
+        """A phase-grid row with the linear law: in y (from the wall) the growth rate is
+        -sigma of -(A^2 g')' + mu_s (2y/W) g - e (1 - 2y/W) g = sigma g, e = mu_w - mu_s,
+        on one mesh for the row (graded from the wall layer, of Airy length
+        (A^2 W/2 / mu_w)^(1/3) at the row's largest mu_w), at two degrees; NaN marks a
+        point whose estimate missed ``rtol`` (left to the generic solver)."""
+        if not material.law.affine:
+            return None
+        mu_w = np.asarray(mu_walls, float)
+        mu_s, half, A2 = material.mu_s, 0.5 * size, material.A ** 2
+        left = NATURAL if walls.bc == "neumann" else DIRICHLET
+
+        def make(mesh: Mesh) -> tuple[Form, np.ndarray]:
+            y = mesh.element_nodes()
+            return Form(mesh, A2, mu_s * self.deficit(y, size), 1.0, left, NATURAL), self.shape(y, size)
+
+        ell = (A2 * half / max(float(np.max(mu_w)), mu_s)) ** (1.0 / 3.0)
+        k = max(int(math.ceil(math.log(half / ell) / math.log(4.0))), 0) if ell < half else 0
+        edges = np.concatenate([[0.0], np.geomspace(ell, half, k + 1)]) if k else np.array([0.0, half])
+        edges = Mesh(edges, 1).subdivided(half / 4).edges
+        row = family_row_within(make, edges, mu_w - mu_s, rtol)
+        if not np.any(np.isfinite(row.value)):
+            return None
+        return -row.value, row.error, row.unknowns
 
     def charfun(self, size: float, material: Material, walls: Walls):
         """Eq. (3.19) as an mpmath function of the excess, at the current precision."""

@@ -24,8 +24,9 @@ import numpy as np
 from ..errors import ConvergenceError
 from ..materials import Material
 from ..numerics import errormodel as em
-from ..numerics.pencil import two_orders
-from ..numerics.sem import DIRICHLET, NATURAL, Form, Mesh
+from ..numerics.pencil import RowValues, family_row_within, two_orders
+from ..numerics.roots import wkb_cut
+from ..numerics.sem import DIRICHLET, NATURAL, Eigen, Form, Mesh, lowest_continued, lowest_near, lowest_standard
 from ..numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1, mp_root
 from .base import Configuration, Outer, Route, Solve, Walls, eigen_route
 
@@ -33,6 +34,17 @@ CUT_DECAY = 40.0
 ELEMENTS = 3
 ORDERS = (20, 28)
 _MP_DIGITS = 30
+GROWTH_ELEMENTS = 4
+"""Uniform elements over the cut domain added to the wall-graded ones for phase rows."""
+GROWTH_PASSES = 4
+GROWTH_BINDING_MIN = 1e-3
+"""Phase-row points with mu_s + lambda below this fraction of mu_s (weakly bound
+modes, whose cut runs far out) are left to the generic solver."""
+GROWTH_CUT_MAX = 30.0
+LAW_ORDERS = (20, 28)
+LAW_TOP = 1e-6
+"""The any-law route leaves thresholds within this fraction of (mu_max - mu_s) below
+mu_max, and walls with no threshold below mu_max, to the generic solver."""
 MPMATH_MAX = 1e4
 """size/A beyond which the mpmath closed forms are not tried: their series stop
 converging at 30 digits near there (measured: shear-gravity at 1e4 took 68 s,
@@ -49,8 +61,12 @@ class SemiInfinite(Configuration):
         """(p, q, r) of the pencil at u."""
         raise NotImplementedError
 
-    def decay(self, U: float, size: float, material: Material, e: float) -> float:
-        """The WKB decay exponent from the turning point out to u = U."""
+    def field_u(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(f, 1 - f) at u, mu = mu_w f, each without cancellation."""
+        raise NotImplementedError
+
+    def growth_weight(self, u: np.ndarray, size: float, material: Material) -> np.ndarray:
+        """w(u) of the growth-rate pencil -(p g')' + q g - e r g = -lambda w g."""
         raise NotImplementedError
 
     def airy_length(self, size: float, material: Material) -> float:
@@ -66,16 +82,14 @@ class SemiInfinite(Configuration):
 
     # ---------------------------------------------------------------- routes
     def cut(self, size: float, material: Material, e: float) -> float:
-        """u where the decay exponent for excess ``e`` reaches CUT_DECAY."""
-        from ..numerics.roots import solve_increasing
+        """u where the WKB decay exponent of the marginal mode at excess ``e`` reaches CUT_DECAY."""
+        return float(np.max(self.cut_from(size, material, material.mu_s, material.mu_s + e)))
 
-        def decay(U: float) -> float:
-            try:
-                return self.decay(U, size, material, e)
-            except OverflowError:  # far beyond any cut
-                return math.inf
-
-        return solve_increasing(decay, CUT_DECAY, start=min(max(self.airy_length(size, material), 1e-3), 1.0))
+    def cut_from(self, size: float, material: Material, a, mu_w) -> np.ndarray:
+        """u where the WKB decay exponent (from the turning point) of a mode of the ODE
+        with mu_s replaced by ``a`` (a growth rate lambda shifts mu_s to mu_s + lambda)
+        reaches CUT_DECAY, for every (a, mu_w) given (arrays)."""
+        raise NotImplementedError
 
     def edges(self, size: float, material: Material, U: float) -> np.ndarray:
         """Elements graded geometrically from the Airy length when the wall layer
@@ -105,6 +119,189 @@ class SemiInfinite(Configuration):
             guess = 1.05 * pv.value
         raise ConvergenceError(f"{self.name}: the domain cut did not settle at {self.size_symbol}/d={size:g}")
 
+    def growth_rates(self, mu_walls: np.ndarray, size: float, material: Material, walls: Walls, rtol: float
+                     ) -> tuple[np.ndarray, np.ndarray, int] | None:
+        """A phase-grid row with the linear law and no outer wall: the pencil in u
+        with the weight w (lambda shifts mu_s to mu_s + lambda), on one mesh for the
+        row, graded from the wall and cut where the slowest-decaying mode of the row
+        has decayed by exp(-CUT_DECAY) (the cut is moved out until it is so for every
+        point's own lambda); two degrees give each point's estimate.  NaN marks a
+        point left to the generic solver (its estimate missed ``rtol``, or it is too
+        weakly bound to cut)."""
+        if walls.outer is not None or not material.law.affine:
+            return None
+        mu_w = np.asarray(mu_walls, float)
+        mu_s = material.mu_s
+        left = NATURAL if walls.bc == "neumann" else DIRICHLET
+
+        def make(mesh: Mesh) -> tuple[Form, np.ndarray]:
+            u = mesh.element_nodes()
+            p, q, r = self.coefficients(u, size, material)
+            w = self.growth_weight(u, size, material)
+            return Form(mesh, p, q, w, left, DIRICHLET), np.broadcast_to(np.asarray(r, float), u.shape)
+
+        def cut_needed(lam: np.ndarray, mw: np.ndarray) -> tuple[float, np.ndarray]:
+            live = mu_s + lam > GROWTH_BINDING_MIN * mu_s
+            if not np.any(live):
+                return math.inf, live
+            return float(np.max(self.cut_from(size, material, mu_s + lam[live], mw[live]))), live
+
+        def row_on(U: float, t: np.ndarray, tol: float) -> RowValues:
+            edges = Mesh(self.edges(size, material, U), 1).subdivided(U / GROWTH_ELEMENTS).edges
+            return family_row_within(make, edges, t, tol, truncation=math.exp(-2 * CUT_DECAY))
+
+        # the cut: from a guessed lambda at the row's ends, refined on those two points
+        # until it fits their own lambda; then the whole row, the cut moved out until it
+        # is long enough for every point's own lambda
+        ends = np.array([int(np.argmin(mu_w)), int(np.argmax(mu_w))])
+        lam = mu_w - mu_s - 2.0 * (1.0 + material.A / size) * self.asymptotic(size, material, walls)
+        lam = np.maximum(lam, (2.0 * GROWTH_BINDING_MIN - 1.0) * mu_s)
+        need = float(np.max(self.cut_from(size, material, mu_s + lam[ends], mu_w[ends])))
+        for _ in range(GROWTH_PASSES):
+            if not need <= GROWTH_CUT_MAX:
+                return None
+            U = 1.05 * need
+            probe = row_on(U, mu_w[ends] - mu_s, 1e-6)
+            if not np.all(np.isfinite(probe.value)):
+                return None
+            lam[ends] = -probe.value
+            need, live = cut_needed(lam[ends], mu_w[ends])
+            if not np.all(live) or 0.8 * U <= need <= U:
+                break
+        for _ in range(GROWTH_PASSES):
+            if not need <= GROWTH_CUT_MAX:
+                return None
+            U = 1.05 * need
+            row = row_on(U, mu_w - mu_s, rtol)
+            lam = np.where(np.isfinite(row.value), -row.value, lam)
+            need, live = cut_needed(lam, mu_w)
+            if need <= U:
+                good = live & np.isfinite(row.value)
+                if not np.any(good):
+                    return None
+                return np.where(good, lam, np.nan), np.where(good, row.error, np.nan), row.unknowns
+        return None
+
+    def spectral_law(self, size: float, material: Material, walls: Walls, rtol: float) -> Solve:
+        """Any law (the Jop law: S not affine in mu): the threshold is the excess e at
+        which the growth-rate pencil in u, -(p g')' - w S(mu_w f) g = sigma w g, has
+        sigma = 0.  Newton's method on the coarse degree (d sigma/d e by
+        Hellmann-Feynman, -int w S'(mu) f g^2 / int w g^2), bracketed; then two Newton
+        steps on the fine degree.  The cut is where the WKB exponent of
+        sqrt(-w S / p) reaches CUT_DECAY (trapezoid rule).  Error: SAFETY * (the
+        difference of the two degrees' roots + the last step + the cut + rounding,
+        over the slope).  The mesh is graded into the law's wall layer (where
+        mu_max - mu doubles; the Jop source's pole lies just beyond the wall as the
+        threshold nears mu_max).  A threshold within LAW_TOP of mu_max, or none below
+        it, is left to the generic solver (ConvergenceError)."""
+        law = material.law
+        mu_s = material.mu_s
+        top = law.mu_max - mu_s  # the largest excess (mu_2 - mu_s)
+        left = NATURAL if walls.bc == "neumann" else DIRICHLET
+
+        def parts(u: np.ndarray, e: float):
+            f, c = self.field_u(u)
+            ex = e * f - mu_s * c  # mu - mu_s
+            gap = (top - e) + (mu_s + e) * c if math.isfinite(top) else None  # mu_max - mu
+            w = self.growth_weight(u, size, material)
+            return f, w, np.asarray(law.source_excess(ex, gap), float), np.asarray(law.dsource_excess(ex, gap), float)
+
+        def make(mesh: Mesh, e: float) -> tuple[Form, np.ndarray]:
+            u = mesh.element_nodes()
+            f, w, S, dS = parts(u, e)
+            p = self.coefficients(u, size, material)[0]
+            return Form(mesh, p, -w * S, w, left, DIRICHLET), w * dS * f
+
+        def cut(e: float) -> float:
+            def kappa(u):
+                f, w, S, _ = parts(u, e)
+                p = np.broadcast_to(np.asarray(self.coefficients(u, size, material)[0], float), u.shape)
+                return np.sqrt(np.maximum(-w * S / p, 0.0))
+
+            return wkb_cut(kappa, CUT_DECAY, 1.5 * self.cut(size, material, e))  # from the linear law's cut
+
+        def sigma(mesh: Mesh, e: float, near: Eigen | None, root: Eigen | None = None):
+            """sigma(e) on ``mesh``: continued from ``near`` (the same mesh, a nearby e),
+            or shifted just below 0 when e is a root on another mesh (``root``)."""
+            frm, dq = make(mesh, e)
+            eig = None
+            if near is not None:
+                eig = lowest_continued(frm, -max(2.0 * abs(near.value), 1e-3 * near.scale),
+                                       near.vector[frm.free], scale=near.scale)
+            elif root is not None:
+                eig = lowest_near(frm, 0.0, delta=max(1e-4 * root.scale, 4.0 * abs(root.value)))
+            if eig is None:
+                eig = lowest_standard(frm)
+            g2 = eig.vector[frm.idx] ** 2
+            slope = -float(np.sum(frm.wq * dq * g2) / np.sum(frm.wq * frm.r * g2))
+            return eig, slope, frm
+
+        linear = self.asymptotic(size, material, walls)
+        e = min(law.excess_for_source(linear), 0.5 * top) if math.isfinite(top) else linear
+        U = 1.05 * cut(e)
+        def layer(e: float) -> float:
+            """The width in u of the law's wall layer: where mu_max - mu doubles (the Jop
+            source's pole lies just beyond the wall as mu_w -> mu_max)."""
+            if not math.isfinite(top):
+                return math.inf
+            f, c = self.field_u(np.array([1e-3]))
+            dgap = (mu_s + e) * float(c[0]) / 1e-3  # d(mu_max - mu)/du at the wall
+            return (top - e) / dgap
+
+        def mesh_for(U: float, e: float) -> Mesh:
+            edges = Mesh(self.edges(size, material, U), LAW_ORDERS[0]).subdivided(U / GROWTH_ELEMENTS).edges
+            d = 0.5 * layer(e)
+            if d < edges[1]:  # graded into the layer, ratio 4
+                k = int(math.ceil(math.log(edges[1] / d) / math.log(4.0)))
+                edges = np.union1d(edges, edges[1] * 4.0 ** -np.arange(1, k + 1))
+            return Mesh(edges, LAW_ORDERS[0])
+
+        root = None
+        for _ in range(6):  # the cut and the wall grading for the root found
+            mesh = mesh_for(U, e)
+            graded_for = layer(e)
+            lo, hi = 0.0, top
+            near = None
+            for _it in range(60):
+                eig, slope, frm = sigma(mesh, e, near, root)
+                if eig.value > 0:
+                    lo = e
+                else:
+                    hi = e
+                if not slope < 0:
+                    raise ConvergenceError(f"{self.name}: the growth rate does not rise with mu_wall here")
+                step = -eig.value / slope
+                near = eig
+                if abs(step) <= 4 * em.EPS * e:
+                    break
+                new = e + step
+                if not lo < new < hi:
+                    new = 0.5 * (lo + hi) if math.isfinite(hi) else 2.0 * e
+                if math.isfinite(top) and new > (1.0 - LAW_TOP) * top:
+                    raise ConvergenceError(f"{self.name}: the threshold is within {LAW_TOP:g} (mu_max - mu_s) of "
+                                           "mu_max (or there is none); left to the generic solver")
+                e = new
+            else:
+                raise ConvergenceError(f"{self.name}: Newton's method on the growth rate did not settle")
+            need = 1.05 * cut(e)
+            if need <= U and layer(e) >= 0.5 * graded_for:
+                break
+            U, root = max(need, U), near
+        else:
+            raise ConvergenceError(f"{self.name}: the domain cut did not settle at {self.size_symbol}/d={size:g}")
+        e_c = e
+        fine = mesh.with_order(LAW_ORDERS[1])
+        f1, s1, _ = sigma(fine, e_c, None, near)
+        e_f = e_c - f1.value / s1
+        f2, s2, frm = sigma(fine, e_f, f1)
+        last = -f2.value / s2
+        e_f += last
+        if np.max(frm.tails(f2.vector)) > 1e-8:
+            raise ConvergenceError(f"{self.name}: the marginal mode is not resolved on the u-mesh")
+        trunc = abs(e_f - e_c) + abs(last) + math.exp(-2 * CUT_DECAY) * f2.scale / abs(s2)
+        err = em.estimate(trunc, em.rounding_quotient(f2.scale, f2.unknowns, mesh.grading()) / abs(s2))
+        return Solve(e_f, err, "spectral", f2.unknowns)
+
     def mpmath(self, size: float, material: Material, walls: Walls, rtol: float, dps: int = _MP_DIGITS) -> Solve:
         """The thesis' closed form in mpmath at ``dps`` digits, rooted next to the spectral root."""
         if size / material.A > MPMATH_MAX:
@@ -120,8 +317,10 @@ class SemiInfinite(Configuration):
         return Solve(e, em.estimate(width, em.rounding_mpmath(e, dps)), "mpmath", dps)
 
     def routes(self, material: Material, walls: Walls) -> tuple[Route, ...]:
-        if walls.outer is not None or not material.law.affine:
+        if walls.outer is not None:
             return (eigen_route(self),)
+        if not material.law.affine:
+            return (Route("spectral", self.spectral_law, interpolate=True), eigen_route(self))
         return (Route("spectral", self.spectral, interpolate=True), Route("mpmath", self.mpmath), eigen_route(self))
 
     def methods(self) -> tuple[str, ...]:

@@ -18,13 +18,11 @@ Z = (b/a) cosh^2 t, a = mu_s, b = mu_w L.  ``mpmath`` evaluates eq. 3.12 with ``
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..materials import Material
 from .base import Outer, Walls, infinite
-from .semi_infinite import SemiInfinite
+from .semi_infinite import CUT_DECAY, SemiInfinite
 
 
 class ShearGravity(SemiInfinite):
@@ -65,14 +63,29 @@ class ShearGravity(SemiInfinite):
     def airy_length(self, size, material):
         return (material.mu_s * (size / material.A) ** 2) ** (-1.0 / 3.0)
 
-    def decay(self, U, size, material, e):
+    def cut_from(self, size, material, a, mu_w):
+        """The decay exponent beyond the turning point is (mu_w L/sqrt a)(sinh t cosh t - t)
+        with cosh^2 t = a e^u/mu_w: t from Newton's method on the convex, increasing
+        psi(t) = sinh t cosh t - t from above (psi >= 2t^3/3 and >= e^{2t}/4 - 1/4 - t
+        give the start), then u."""
         L = size / material.A
-        a, b = material.mu_s, (material.mu_s + e) * L
-        c2 = a * L * math.exp(U) / b
-        if c2 <= 1:
-            return 0.0
-        t = math.acosh(math.sqrt(c2))
-        return (b / math.sqrt(a)) * (math.sinh(t) * math.cosh(t) - t)
+        a = np.asarray(a, float)
+        mu_w = np.asarray(mu_w, float)
+        K = CUT_DECAY * np.sqrt(a) / (mu_w * L)
+        t = np.minimum(np.cbrt(1.5 * K), 0.5 * np.log(4.0 * K + 1.0) + 2.0)
+        t = np.where(0.5 * np.sinh(2 * t) - t >= K, t, np.cbrt(1.5 * K))
+        for _ in range(100):
+            step = (0.5 * np.sinh(2 * t) - t - K) / (2.0 * np.sinh(t) ** 2)
+            t = t - step
+            if np.all(np.abs(step) <= 1e-12 * t):
+                break
+        return np.maximum(np.log(mu_w * np.cosh(t) ** 2 / a), 0.0)
+
+    def field_u(self, u):
+        return np.exp(-u), -np.expm1(-u)
+
+    def growth_weight(self, u, size, material):
+        return (size / material.A) ** 2 * np.exp(u)
 
     def charfun(self, size, material, walls):
         """Eq. (3.12) with mpmath's whitw."""

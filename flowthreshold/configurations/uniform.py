@@ -61,14 +61,14 @@ class UniformLayer(Configuration):
         err = em.SAFETY * em.FORMULA_ULPS * em.EPS * e
         return [Solve(float(a), float(b), "closed", None) for a, b in zip(e, err, strict=True)]
 
-    def growth_rates(self, mu_walls: np.ndarray, size: float, material: Material, walls: Walls
-                     ) -> tuple[np.ndarray, np.ndarray]:
+    def growth_rates(self, mu_walls: np.ndarray, size: float, material: Material, walls: Walls, rtol: float
+                     ) -> tuple[np.ndarray, np.ndarray, int]:
         """lambda = S(mu_w) - (k A / H)^2 exactly (the cosine or sine ground state),
         with the error model's rounding estimate of the formula."""
         S = np.asarray(material.law.source_excess(np.asarray(mu_walls, float) - material.mu_s), float)
         E = (self.wavenumber(walls) * material.A / size) ** 2
         lam = S - E
-        return lam, em.SAFETY * em.FORMULA_ULPS * em.EPS * (np.abs(S) + E)
+        return lam, em.SAFETY * em.FORMULA_ULPS * em.EPS * (np.abs(S) + E), 0
 
     def critical_size(self, excess: float, material: Material, walls: Walls) -> float:
         """H/d at which ``excess`` is the threshold (the closed form inverted)."""

@@ -3,11 +3,14 @@ finer, and the error model's estimate from their difference."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
+
 from . import errormodel as em
-from .sem import Eigen, Form, Mesh, lowest_inverse, lowest_near, lowest_standard
+from .sem import Eigen, Form, FormFamily, Mesh, lowest_inverse, lowest_near, lowest_standard
 
 
 @dataclass(frozen=True)
@@ -30,3 +33,125 @@ def two_orders(make: Callable[[Mesh], Form], mesh: Mesh, coarse: int, fine: int,
     e2 = lowest_near(make(mesh.with_order(fine)), e1.value)
     err = em.estimate(abs(e2.value - e1.value) + truncation, em.rounding_quotient(e2.scale, e2.unknowns, mesh.grading()))
     return PencilValue(e2.value, err, e2.unknowns, e2)
+
+
+@dataclass(frozen=True)
+class RowValues:
+    """Lowest eigenvalues along a family (see :func:`family_row`); NaN where a solve failed."""
+
+    value: np.ndarray
+    error: np.ndarray
+    scale: np.ndarray
+    unknowns: int
+
+
+def family_row(make: Callable[[Mesh], tuple[Form, np.ndarray]], mesh: Mesh, coarse: int, fine: int,
+               t: np.ndarray, truncation: float = 0.0) -> RowValues:
+    """The lowest eigenvalue sigma_j of a(g, g) - t_j b(g, g) = sigma m(g, g) for every
+    t_j, at degrees ``coarse`` and ``fine`` on one mesh (the fine value; error
+    SAFETY * (|difference| + truncation * scale + rounding)).  ``make(mesh)`` gives the
+    form of a and m and b's coefficient on the element nodes.
+
+    Along ascending t the eigenpair is continued (sem.FormFamily): inverse
+    iteration from the previous vector with a shift below the extrapolated
+    eigenvalue (the Cholesky factor exists only below the lowest eigenvalue, so a
+    factor that exists proves the iteration converges to the lowest pair), until
+    the Wielandt estimate settles; the fine degree is shifted just below the coarse
+    value.  A symmetric eigensolve takes over where a factor fails.  The values
+    returned are the vectors' Rayleigh quotients, summed for the whole row at once."""
+    t = np.asarray(t, float)
+    order = np.argsort(t)
+    ts = t[order]
+    fc = FormFamily(*make(mesh.with_order(coarse)))
+    ff = FormFamily(*make(mesh.with_order(fine)))
+    est_c, xc, below_c, scale = _sweep(fc, ts, None)
+    est_f, xf, below_f, _ = _sweep(ff, ts, est_c, scale)
+    vc, _ = fc.quotients(ts, xc)
+    vf, sf = ff.quotients(ts, xf)
+    for k in np.nonzero(~((vc >= below_c) & (vf >= below_f)))[0]:  # cannot happen with a factor: recompute
+        c, f = lowest_standard(fc.member(ts[k])), lowest_standard(ff.member(ts[k]))
+        vc[k], vf[k], sf[k] = c.value, f.value, f.scale
+    grading = mesh.grading()
+    rounding = np.array([em.rounding_quotient(v, ff.unknowns, grading) for v in sf])
+    err = np.array([em.estimate(d, r) for d, r in zip(np.abs(vf - vc) + truncation * sf, rounding, strict=True)])
+    value, error, scales = (np.empty(t.size) for _ in range(3))
+    value[order], error[order], scales[order] = vf, err, sf
+    return RowValues(value, error, scales, ff.unknowns)
+
+
+ROW_ORDERS = ((10, 16), (16, 24))
+"""Degree pairs tried in turn by :func:`family_row_within` (the second for the points
+the first leaves above the tolerance)."""
+
+
+def family_row_within(make: Callable[[Mesh], tuple[Form, np.ndarray]], edges: np.ndarray, t: np.ndarray,
+                      rtol: float, truncation: float = 0.0) -> RowValues:
+    """:func:`family_row` on the mesh with ``edges``, at the degree pairs of ROW_ORDERS
+    in turn for the points whose estimate is above rtol * max(|sigma|, scale); NaN
+    where none meets it."""
+    t = np.asarray(t, float)
+    value, error, scale = (np.full(t.size, np.nan) for _ in range(3))
+    todo = np.arange(t.size)
+    unknowns = 0
+    for coarse, fine in ROW_ORDERS:
+        row = family_row(make, Mesh(edges, coarse), coarse, fine, t[todo], truncation)
+        unknowns = row.unknowns
+        ok = np.isfinite(row.value) & (row.error <= rtol * np.maximum(np.abs(row.value), row.scale))
+        value[todo[ok]], error[todo[ok]], scale[todo[ok]] = row.value[ok], row.error[ok], row.scale[ok]
+        todo = todo[~ok]
+        if todo.size == 0:
+            break
+    return RowValues(value, error, scale, unknowns)
+
+
+SETTLE_ULPS = 16.0
+"""Inverse iteration stops when the Wielandt estimate changes by less than this many
+eps of the quotient's terms."""
+
+
+def _sweep(fam: FormFamily, ts: np.ndarray, near: np.ndarray | None, scale: float | None = None,
+           maxit: int = 40):
+    """Lowest eigenpairs of the members at ascending ``ts`` (see :func:`family_row`):
+    (estimates, vectors, the shift each was iterated with, the terms' size).
+    ``near``: close estimates from a coarser degree (the shift goes just below
+    them); else the shift is extrapolated from the previous two points."""
+    n = ts.size
+    est = np.empty(n)
+    below = np.full(n, -np.inf)
+    X = np.empty((n, fam.unknowns))
+    M = fam.mass
+    x = None
+    for j in range(n):
+        solve = None
+        if near is not None:
+            below[j] = near[j] - max(1e-6 * abs(near[j]), 1e-9 * (scale or abs(near[j])))
+        elif j >= 1:
+            step = abs(est[j - 1] - est[j - 2]) if j >= 2 else 0.0
+            pred = 2 * est[j - 1] - est[j - 2] if j >= 2 else est[j - 1]
+            below[j] = min(pred, est[j - 1]) - max(2.0 * step, 1e-3 * (scale or abs(est[j - 1])))
+        if x is not None and scale is not None and np.isfinite(below[j]):
+            solve = fam.factor(float(ts[j]), float(below[j]))
+        done = False
+        if solve is not None:
+            prev = math.inf
+            y = x
+            settle = SETTLE_ULPS * em.EPS * scale
+            for _ in range(maxit):
+                mx = M * y
+                z = solve(mx)
+                my = float(mx @ z)
+                if not my > 0:  # also NaN
+                    break
+                e = below[j] + float(mx @ y) / my
+                y = z * (1.0 / math.sqrt(my))  # bounded: M-norm about (sigma - shift)^-1/2
+                if abs(e - prev) <= settle:
+                    est[j], x, done = e, y, True
+                    break
+                prev = e
+        if not done:  # the first point, or a failed factor: an eigensolve
+            member = fam.member(float(ts[j]))
+            eig = lowest_standard(member) if near is None else lowest_near(member, float(near[j]))
+            est[j], x, below[j] = eig.value, eig.vector[member.free], -np.inf
+            scale = eig.scale if scale is None else scale
+        X[j] = x
+    return est, X, below, float(scale) if scale is not None else 0.0

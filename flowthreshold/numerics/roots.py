@@ -152,3 +152,20 @@ def solve_increasing(f: Callable[[float], float], target: float, start: float = 
     else:
         raise ConvergenceError("solve_increasing: the target is not reached")
     return brent(lambda x: f(x) - target, lo, hi, flo, fhi, rtol=rtol)[0]
+
+
+def wkb_cut(kappa: Callable[[np.ndarray], np.ndarray], target: float, start: float = 1.0,
+            points: int = 2049) -> float:
+    """The smallest U >= 0 with int_0^U kappa(u) du >= ``target`` for a local decay
+    rate kappa >= 0 (zero before the turning point), by the trapezoid rule on
+    [0, U_max], U_max doubled from ``start`` until it holds."""
+    hi = max(start, 1e-6)
+    for _ in range(200):
+        u = np.linspace(0.0, hi, points)
+        k = np.asarray(kappa(u), float)
+        cum = np.concatenate([[0.0], np.cumsum(0.5 * (k[1:] + k[:-1]) * np.diff(u))])
+        if cum[-1] >= target:
+            j = int(np.searchsorted(cum, target))
+            return float(u[j])
+        hi *= 2.0
+    raise ConvergenceError("wkb_cut: the decay exponent does not reach its target")

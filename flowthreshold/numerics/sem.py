@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache, lru_cache
 
 import numpy as np
 
@@ -58,6 +58,18 @@ def _legendre(N: int, x: np.ndarray) -> np.ndarray:
     for k in range(2, N + 1):
         P[k] = ((2 * k - 1) * x * P[k - 1] - (k - 1) * P[k - 2]) / k
     return P
+
+
+@cache
+def _band_index(N: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """For an element of degree N: the band row d and the local column i of every
+    sub-diagonal entry (i + d, i), d = 1..N (as flat arrays), and its (row, column) in
+    the element block."""
+    d, i = np.concatenate([np.full(N + 1 - k, k) for k in range(1, N + 1)]), \
+        np.concatenate([np.arange(N + 1 - k) for k in range(1, N + 1)])
+    for a in (d, i):
+        a.setflags(write=False)
+    return d, i, i + d, i
 
 
 @lru_cache(maxsize=64)
@@ -188,6 +200,14 @@ class Mesh:
         object.__setattr__(m, "_half", self._half)  # type: ignore[attr-defined]
         return m
 
+    def subdivided(self, longest: float) -> Mesh:
+        """Every element longer than ``longest`` cut into equal parts."""
+        out = [self.edges[:1]]
+        for a, b in zip(self.edges[:-1], self.edges[1:], strict=True):
+            k = max(1, math.ceil((b - a) / longest - 1e-9))
+            out.append(np.linspace(a, b, k + 1)[1:])
+        return Mesh(np.concatenate(out), self.order)
+
     def split(self, which) -> Mesh:
         """Bisect the elements whose indices are in ``which``."""
         which = np.asarray(sorted(set(int(i) for i in which)), int)
@@ -248,6 +268,20 @@ class Form:
         self.left, self.right = left, right
         self.rule = R
 
+    def with_potential(self, q) -> Form:
+        """The same form with another potential ``q`` (the stiffness, weight and ends
+        shared, not recomputed): a family a(g, g) - t b(g, g) along t."""
+        new = object.__new__(Form)
+        new.__dict__.update(self.__dict__)
+        new.q = np.broadcast_to(np.asarray(q, float), self.q.shape)
+        if not np.isfinite(new.q).all():
+            raise ConvergenceError("a coefficient (q) of the discretised problem is not finite")
+        wq = self.wq * new.q
+        n = self.mesh.size
+        new.qd = np.bincount(self.idx.ravel(), weights=wq.ravel(), minlength=n)
+        new.qabs = np.bincount(self.idx.ravel(), weights=np.abs(wq).ravel(), minlength=n)
+        return new
+
     # ---------------------------------------------------------------- matrices
     @property
     def unknowns(self) -> int:
@@ -266,16 +300,16 @@ class Form:
         return K
 
     def _stiffness_banded(self) -> np.ndarray:
-        """The assembled stiffness in lower banded storage on all nodes (cached)."""
+        """The assembled stiffness in lower banded storage on all nodes (cached).  Only
+        the main diagonal has entries from two elements (their shared end node)."""
         K = getattr(self, "_Kb", None)
         if K is None:
             n, N = self.mesh.size, self.mesh.order
             K = np.zeros((N + 1, n))
-            for d in range(N + 1):  # diagonal d below the main one
-                i = np.arange(N + 1 - d)
-                vals = self.Ke[:, i + d, i]  # (E, N+1-d): A[e*N + i + d, e*N + i]
-                cols = self.idx[:, : N + 1 - d]
-                np.add.at(K[d], cols.ravel(), vals.ravel())
+            rows, cols, low, high = _band_index(N)
+            K[rows[None, :], (self.idx[:, cols]).reshape(self.mesh.elements, -1)] = self.Ke[:, low, high]
+            i = np.arange(N + 1)
+            K[0] = np.bincount(self.idx.ravel(), weights=self.Ke[:, i, i].ravel(), minlength=n)
             self._Kb = K
         return K
 
@@ -346,6 +380,62 @@ class Form:
         c = g[self.idx] @ self.rule.to_legendre.T
         top = float(np.max(np.abs(g))) or 1.0
         return np.max(np.abs(c[:, -2:]), axis=1) / top
+
+
+class FormFamily:
+    """The forms a(g, g) - t b(g, g) with the weight m of one form, along t: they share
+    the stiffness, so a member's banded matrix is one diagonal update, and the
+    Rayleigh quotients of many members are summed at once (as :meth:`Form.quotient`,
+    term by term)."""
+
+    def __init__(self, form: Form, b) -> None:
+        self.form = form
+        self.b = np.broadcast_to(np.asarray(b, float), form.q.shape)
+        n = form.mesh.size
+        self.bdiag = np.bincount(form.idx.ravel(), weights=(form.wq * self.b).ravel(), minlength=n)
+        self.bfree = self.bdiag[form.free]
+        self.mass = form.mass()
+        self.ab0 = form.banded(0.0) if form.mesh.elements >= 2 else None
+
+    @property
+    def unknowns(self) -> int:
+        return self.form.unknowns
+
+    def member(self, t: float) -> Form:
+        return self.form.with_potential(self.form.q - t * self.b)
+
+    def factor(self, t: float, shift: float):
+        """r -> (a - t b - shift m)^-1 r (banded Cholesky), or None when that matrix is
+        not positive definite (``shift`` is not below the member's lowest eigenvalue)."""
+        from scipy.linalg import lapack
+
+        if self.ab0 is None:
+            return _factor(self.member(t), shift)
+        ab = self.ab0.copy()
+        ab[0] -= t * self.bfree + shift * self.mass
+        cb, info = lapack.dpbtrf(ab, lower=1)
+        if info != 0:
+            return None
+        return lambda r: lapack.dpbtrs(cb, r, lower=1)[0]
+
+    def quotients(self, t: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Rayleigh quotients and the sizes of their terms of the members at ``t`` for
+        the vectors ``x`` (one row of free unknowns each)."""
+        f = self.form
+        t = np.asarray(t, float)
+        G = np.zeros((x.shape[0], f.mesh.size))
+        G[:, f.free] = x
+        ge = G[:, f.idx]
+        dg = (ge @ f.rule.D.T) / f.h[None, :, None]
+        kin = np.sum(f.wq * f.p * dg * dg, axis=(1, 2))
+        g2 = G * G
+        pot = g2 @ f.qd - t * (g2 @ self.bdiag)
+        bnd = g2 @ f.bd
+        wt = g2 @ f.rd
+        pabs = np.sum(np.abs(f.wq * (f.q[None] - t[:, None, None] * self.b[None])) * ge * ge, axis=(1, 2))
+        if not np.all(wt > 0):
+            raise ConvergenceError("an eigenvector has no weight (degenerate discretisation)")
+        return (kin + pot + bnd) / wt, (kin + pabs + np.abs(bnd)) / wt
 
 
 @dataclass(frozen=True)
@@ -594,31 +684,15 @@ def lowest_near(form: Form, mu0: float, start: np.ndarray | None = None, steps: 
     Cholesky by size): the factor of a - s m exists only when s is below the lowest
     eigenvalue, and the iteration then contracts by (mu_1 - s)/(mu_2 - s) a step.
     Falls back to :func:`lowest` when the shift is not below it."""
-    import scipy.linalg as sla
-    from scipy.linalg import lapack
-
     M = form.mass()
     s = mu0 - (1e-6 * abs(mu0) if delta is None else delta)
-    banded = form.unknowns > DENSE_MAX
-    if banded:
-        try:
-            cb = sla.cholesky_banded(form.banded(s), lower=True, check_finite=False)
-        except np.linalg.LinAlgError:
-            return lowest(form, k=1, polish=False)
-
-        def solve(r):
-            return sla.cho_solve_banded((cb, True), r, check_finite=False), 0
-    else:
-        c, info = lapack.dpotrf(form.dense(s), lower=1)
-        if info != 0:
-            return lowest(form, k=1, polish=False)
-
-        def solve(r):
-            return lapack.dpotrs(c, r, lower=1)
+    solve = _factor(form, s)
+    if solve is None:
+        return lowest(form, k=1, polish=False)
     x = np.ones(form.unknowns) if start is None else start
     for _ in range(steps):
-        x, info = solve(M * x)
-        if info != 0 or not np.all(np.isfinite(x)):
+        x = solve(M * x)
+        if not np.all(np.isfinite(x)):
             return lowest(form, k=1, polish=False)
         x = x / np.max(np.abs(x))
     g = form.full(x)
@@ -628,45 +702,57 @@ def lowest_near(form: Form, mu0: float, start: np.ndarray | None = None, steps: 
     return Eigen(value, scale, _normalise(g), (), form.unknowns)
 
 
-def lowest_continued(form: Form, below: float, start: np.ndarray, maxit: int = 40) -> Eigen | None:
-    """The lowest eigenpair by inverse iteration from a neighbouring problem's
-    vector ``start`` (free unknowns) with the shift ``below``, a value under the
-    lowest eigenvalue (the Cholesky factor exists only then: if it does not, None),
-    iterated until the Rayleigh quotient settles to 16 eps of its terms; None if it
-    does not settle in ``maxit`` steps (the caller then uses :func:`lowest`)."""
-    import scipy.linalg as sla
+def _factor(form: Form, shift: float):
+    """A solver r -> (a - shift m)^-1 r from its Cholesky factor (LAPACK banded,
+    bandwidth the degree, or dense for a single element), or None when the factor
+    does not exist (``shift`` is not below the lowest eigenvalue)."""
     from scipy.linalg import lapack
 
-    M = form.mass()
-    if form.unknowns > DENSE_MAX:
-        try:
-            cb = sla.cholesky_banded(form.banded(below), lower=True, check_finite=False)
-        except np.linalg.LinAlgError:
-            return None
-
-        def solve(r):
-            return sla.cho_solve_banded((cb, True), r, check_finite=False)
-    else:
-        c, info = lapack.dpotrf(form.dense(below), lower=1)
+    if form.mesh.elements < 2:
+        c, info = lapack.dpotrf(form.dense(shift), lower=1)
         if info != 0:
             return None
+        return lambda r: lapack.dpotrs(c, r, lower=1)[0]
+    cb, info = lapack.dpbtrf(form.banded(shift), lower=1)
+    if info != 0:
+        return None
+    return lambda r: lapack.dpbtrs(cb, r, lower=1)[0]
 
-        def solve(r):
-            return lapack.dpotrs(c, r, lower=1)[0]
+
+def lowest_continued(form: Form, below: float, start: np.ndarray, maxit: int = 40,
+                     scale: float | None = None) -> Eigen | None:
+    """The lowest eigenpair by inverse iteration from a neighbouring problem's
+    vector ``start`` (free unknowns) with the shift ``below``, a value under the
+    lowest eigenvalue (the Cholesky factor exists only then: if it does not, None).
+    The iteration stops when the Wielandt estimate below + (x.Mx)/(x.My) of the
+    eigenvalue settles to 16 eps of ``scale`` (the size of the quotient's terms;
+    default: those of the start vector's quotient), and the eigenvalue returned is
+    the final vector's Rayleigh quotient; None if it does not settle in ``maxit``
+    steps (the caller then uses :func:`lowest`)."""
+    M = form.mass()
+    solve = _factor(form, below)
+    if solve is None:
+        return None
     x = np.array(start, float)
+    if scale is None:
+        scale = form.quotient(form.full(x))[1]
+    settle = 16 * EPS * scale
     prev = math.inf
     for _ in range(maxit):
-        x = solve(M * x)
-        if not np.all(np.isfinite(x)):
+        mx = M * x
+        y = solve(mx)
+        my = float(mx @ y)
+        if not (np.all(np.isfinite(y)) and my > 0):
             return None
-        x = x / np.max(np.abs(x))
-        g = form.full(x)
-        value, scale = form.quotient(g)
-        if abs(value - prev) <= 16 * EPS * scale:
+        est = below + float(mx @ x) / my
+        x = y / np.max(np.abs(y))
+        if abs(est - prev) <= settle:
+            g = form.full(x)
+            value, sc = form.quotient(g)
             if not value >= below:
                 return None
-            return Eigen(value, scale, _normalise(g), (), form.unknowns)
-        prev = value
+            return Eigen(value, sc, _normalise(g), (), form.unknowns)
+        prev = est
     return None
 
 
@@ -680,14 +766,16 @@ def lowest_inverse(form: Form, upper: float, tol_bracket: float = 0.1, steps: in
     pencil is not positive definite."""
     from scipy.linalg import lapack
 
-    A = form.dense()
     M = form.mass()
-    idx = np.diag_indices(A.shape[0])
+    single = form.mesh.elements < 2
+    A = form.dense() if single else form.banded()
+    idx = np.diag_indices(A.shape[0]) if single else (np.zeros(A.shape[1], int), np.arange(A.shape[1]))
     diag = A[idx].copy()
+    factor, solve = (lapack.dpotrf, lapack.dpotrs) if single else (lapack.dpbtrf, lapack.dpbtrs)
 
     def chol(s):
         A[idx] = diag - s * M
-        c, info = lapack.dpotrf(A, lower=1)
+        c, info = factor(A, lower=1)
         return c if info == 0 else None
 
     c_lo = chol(0.0)
@@ -703,7 +791,7 @@ def lowest_inverse(form: Form, upper: float, tol_bracket: float = 0.1, steps: in
     lo, c_lo, hi = _bisect_shift(chol, lo, c_lo, hi, lambda lo, hi: hi - lo <= tol_bracket * hi)
     x = np.ones(form.unknowns)
     for _ in range(steps):
-        x, info = lapack.dpotrs(c_lo, M * x, lower=1)
+        x, info = solve(c_lo, M * x, lower=1)
         if info != 0 or not np.all(np.isfinite(x)):
             A[idx] = diag
             return lowest_standard(form)

@@ -1,0 +1,152 @@
+"""Phase grids: the configurations' own row routes (a pencil in the natural
+coordinate, one mesh per size row) against growth rates made by another method
+(tests/data/growth.csv: the thesis' closed forms with mu_s shifted by lambda, in
+mpmath; make_growth_references.py) and against the generic solver."""
+
+import math
+
+import numpy as np
+import pytest
+from conftest import DATA, Check
+
+import flowthreshold as ft
+from flowthreshold import configurations
+from flowthreshold.materials import DISKS
+from flowthreshold.numerics.pencil import family_row
+from flowthreshold.numerics.sem import NATURAL, Form, FormFamily, Mesh
+from flowthreshold.stability.solver import growth_rates
+
+
+def _growth_rows():
+    import csv
+
+    with (DATA / "growth.csv").open() as fh:
+        return list(csv.DictReader(fh))
+
+
+GROWTH = _growth_rows()
+
+
+@pytest.mark.parametrize("config", ["annular", "shear-gravity", "chute"])
+@pytest.mark.parametrize("bc", ["neumann", "dirichlet"])
+def test_phase_rows_match_the_closed_form_growth_rates(config, bc):
+    rows = [r for r in GROWTH if r["configuration"] == config and r["bc"] == bc]
+    sizes = sorted({float(r["size"]) for r in rows})
+    assert len(rows) >= 10 and sizes[0] <= 20 and sizes[-1] >= 1000  # see the script for what it leaves out
+    mat = DISKS.with_overrides(mu_s=float(rows[0]["mu_s"]), A=float(rows[0]["A"]))
+    chk = Check(1e-12)
+    pencil = 0
+    for size in sizes:
+        sub = [r for r in rows if float(r["size"]) == size]
+        mus = [float(r["mu_wall"]) for r in sub]
+        P = ft.phase(config, mus, [size], mat, bc=bc)
+        for j, r in enumerate(sub):
+            ref = float(r["growth_rate"])
+            chk((config, bc, size, mus[j], P.method[0][j]), float(P.growth_rate[0, j]),
+                float(P.growth_rate_error[0, j]), ref)
+            pencil += P.method[0][j] == "pencil"
+            assert bool(P.flows[0, j]) == (ref > 0)
+    worst, ratio = chk.done()
+    assert worst <= 1e-12 and ratio <= 1 / 3
+    assert pencil >= 0.75 * len(rows)  # the row route carries the grid; the rest is the generic solver's
+
+
+@pytest.mark.parametrize("config", ["annular", "shear-gravity", "chute"])
+@pytest.mark.parametrize("bc", ["neumann", "dirichlet"])
+@pytest.mark.parametrize("size", [1.0, 3.0, 1e4, 1e5])
+def test_pencil_rows_agree_with_the_generic_solver(config, bc, size):
+    """At sizes and stress ratios beyond the reference table (mu_w from below mu_s to
+    3 mu_s): the two routes share no mesh, coordinate or cut.  At R = 1 the annular
+    modes of the small mu_w are weakly bound (mu_s + lambda ~ 1e-4): the row route
+    leaves them to the generic solver."""
+    cfg = configurations.get(config)
+    walls = cfg.walls(bc, None, None, size)
+    mus = np.array([0.1, 0.27, 0.2721, 0.3, 0.45, 0.8])
+    own = cfg.growth_rates(mus, size, DISKS, walls, 1e-8)
+    assert own is not None
+    lam, err, n = own
+    assert n > 0 and np.sum(np.isfinite(lam)) >= (2 if size < 3 else 6)
+    ref = growth_rates([cfg.problem(float(m), size, DISKS, walls) for m in mus], 1e-11)
+    for j, r in enumerate(ref):
+        if not np.isfinite(lam[j]):
+            continue
+        assert not isinstance(r, Exception), (mus[j], r)
+        d = abs(lam[j] - r.growth_rate)
+        assert d <= err[j] / 3 + r.error_estimate, (mus[j], lam[j], r.growth_rate, err[j])
+        assert err[j] <= 1e-8 * max(abs(lam[j]), DISKS.mu_s)
+
+
+@pytest.mark.parametrize("config", ["annular", "shear-gravity"])
+def test_the_row_cut_is_where_the_wkb_exponent_reaches_its_target(config):
+    """cut_from inverts the WKB decay integral in closed form; here the integral is
+    done by quadrature instead."""
+    from scipy.integrate import quad
+
+    from flowthreshold.configurations.semi_infinite import CUT_DECAY
+
+    cfg = configurations.get(config)
+    for size in (0.5, 5.0, 200.0, 1e5):
+        P = size / DISKS.A
+        for a, mw in ((0.272, 0.3), (0.001, 0.5), (0.2, 0.21), (0.27, 0.5)):
+            U = float(cfg.cut_from(size, DISKS, a, mw))
+            if config == "annular":  # -g'' + P^2 (a e^{2u} - mu_w) g = 0
+                ut = 0.5 * math.log(mw / a)
+                def k(u, P=P, a=a, mw=mw):
+                    return P * math.sqrt(max(a * math.exp(2 * u) - mw, 0.0))
+            else:  # -(e^{-u} g')' + L^2 (a e^u - mu_w) g = 0
+                ut = math.log(mw / a)
+                def k(u, P=P, a=a, mw=mw):
+                    return P * math.sqrt(max(a * math.exp(u) - mw, 0.0) * math.exp(u))
+            assert U > ut
+            assert quad(k, ut, U, limit=200)[0] == pytest.approx(CUT_DECAY, rel=1e-9)
+
+
+def test_a_weakly_bound_point_is_left_to_the_generic_solver_and_says_so():
+    """Annular, Dirichlet, R = 1: at mu_w = 0.28 lambda sits 3e-5 above the continuum
+    edge -mu_s (its mode reaches far out); the row route leaves it."""
+    P = ft.phase("annular", [0.28, 0.5], [1.0], bc="dirichlet")
+    assert P.method[0] == ("eigen", "pencil")
+    assert -DISKS.mu_s < P.growth_rate[0, 0] < -DISKS.mu_s + 1e-3
+    rec = P.to_records()
+    assert [r["method"] for r in rec] == ["eigen", "pencil"]
+
+
+def test_uniform_layers_say_closed_and_configurations_without_a_row_route_say_eigen():
+    assert set(ft.phase("incline", [0.3, 0.5], [5.0, 50.0]).method[0]) == {"closed"}
+    P = ft.phase("annular", [0.3, 0.5], [20.0], outer_radius=40.0)
+    assert P.method == (("eigen", "eigen"),)
+
+
+def test_family_quotients_are_the_member_forms_quotients():
+    m = Mesh(np.array([0.0, 0.4, 1.3, 3.0]), 9)
+    x = m.element_nodes()
+    base = Form(m, 1.0 + x, 0.3 * x * x, np.exp(-x), NATURAL, NATURAL)
+    fam = FormFamily(base, 1.0 / (1.0 + x))
+    t = np.array([-0.5, 0.0, 0.7])
+    rng = np.random.default_rng(1)
+    X = rng.standard_normal((3, fam.unknowns))
+    vals, scales = fam.quotients(t, X)
+    for k in range(3):
+        v, s = fam.member(float(t[k])).quotient(base.full(X[k]))
+        assert vals[k] == pytest.approx(v, rel=1e-14)
+        assert scales[k] == pytest.approx(s, rel=1e-14)
+
+
+def test_family_row_is_the_lowest_eigenvalue_of_each_member():
+    """Against dense generalized eigensolves of every member (scipy.linalg.eigh)."""
+    import scipy.linalg as sla
+
+    m = Mesh(np.array([0.0, 0.5, 1.5, 4.0]), 10)
+
+    def make(mesh):
+        x = mesh.element_nodes()
+        return Form(mesh, 1.0, x * x, 1.0 + 0.1 * x, NATURAL, NATURAL), np.exp(-x)
+
+    t = np.linspace(-1.0, 3.0, 9)[::-1]  # any order
+    row = family_row(make, m, 10, 16, t)
+    for k, tk in enumerate(t):
+        frm, b = make(m.with_order(16))
+        member = FormFamily(frm, b).member(float(tk))
+        ref = sla.eigh(member.dense(), np.diag(member.mass()), eigvals_only=True)[0]
+        assert row.value[k] == pytest.approx(ref, abs=1e-12 * row.scale[k])
+        assert row.error[k] < 1e-10
