@@ -118,7 +118,7 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
     against direct solves at CHECKS points between nodes (the node count doubles
     while they disagree beyond the estimate).  None when it does not apply or fails:
     the per-point route takes over."""
-    from .errors import ConvergenceError
+    from .errors import ConvergenceError, NoThresholdError
     from .numerics import chebfit
 
     routes = cfg.routes(material, walls)
@@ -163,7 +163,7 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
             break
         else:
             return None
-    except (ConvergenceError, ArithmeticError):
+    except (ConvergenceError, NoThresholdError, ArithmeticError):  # a node without a threshold: per point
         return None
     t_all = np.log(grid)
     e_all = np.exp(chebfit.evaluate(c, t_all, a, b) + power * t_all)

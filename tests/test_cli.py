@@ -252,7 +252,7 @@ def test_bad_choices_list_what_is_allowed(capsys):
     rc, _, err = run(capsys, "threshold", "annulus", "--size", "3")
     assert rc == 2 and one_line(err)
     rc, _, err = run(capsys, "threshold", "chute", "--size", "3", "--method", "closed", "--material", "glass-beads")
-    assert rc == 2 and one_line(err) and "allowed: auto, eigen" in err
+    assert rc == 2 and one_line(err) and "allowed: auto, spectral, eigen" in err
     rc, _, err = run(capsys, "threshold", "chute", "--size", "3", "--surface", "dirichlet")
     assert rc == 2 and "incline only" in err
 

@@ -362,14 +362,14 @@ def test_convergence_failure_is_never_called_converged():
     assert exc.value.attained is not None and 1e-15 < exc.value.attained < 1e-12
 
 
-@pytest.mark.parametrize("config", ["annular", "shear-gravity"])
+@pytest.mark.parametrize("config", ["annular", "shear-gravity", "chute"])
 @pytest.mark.parametrize("bc,size", [("neumann", 1.0), ("neumann", 3.0), ("neumann", 30.0), ("neumann", 1e4),
                                      ("dirichlet", 10.0), ("dirichlet", 1e3)])
 def test_jop_law_spectral_route_agrees_with_the_generic_solver(config, bc, size):
-    """The Jop law's own route (Newton on the growth rate of the u-pencil, the mesh
-    graded into the wall layer of the source's pole) against the generic solver in
-    x (its own mesh design and cut): the difference within estimate / MARGIN plus
-    the generic solver's own estimate."""
+    """The Jop law's own route (Newton on the growth rate of the pencil in u, or in y
+    for the chute, the mesh graded into the wall layer of the source's pole) against
+    the generic solver in x (its own mesh design and cut): the difference within
+    estimate / MARGIN plus the generic solver's own estimate."""
     from flowthreshold.numerics.errormodel import MARGIN
 
     own = ft.threshold(config, size, ft.GLASS_BEADS, bc=bc)
@@ -384,3 +384,14 @@ def test_jop_law_without_a_threshold_is_left_to_the_generic_solver():
     generic solver says so (NoThresholdError, never a number)."""
     with pytest.raises(NoThresholdError):
         ft.threshold("shear-gravity", 2.0, ft.GLASS_BEADS, bc="dirichlet")
+
+
+def test_a_jop_locus_with_no_threshold_at_small_sizes_keeps_every_point():
+    """Dirichlet chute, glass beads: no threshold below W ~ 9.5 d.  The interpolation
+    cannot span that, so the locus is made point by point, each small width with its
+    reason, the others with their thresholds."""
+    L = ft.locus("chute", np.geomspace(4.0, 400.0, 40), ft.GLASS_BEADS, bc="dirichlet")
+    assert L.route == "per-point"
+    bad = [p for p in L.points if p.result is None]
+    assert bad and all("no threshold" in p.status for p in bad) and 9.0 < max(p.size for p in bad) < 10.0
+    assert all(p.result.method == "spectral" for p in L.points if p.result is not None and p.size > 10)

@@ -31,8 +31,8 @@ from ..errors import ConvergenceError
 from ..materials import Material
 from ..numerics import errormodel as em
 from ..numerics import roots
-from ..numerics.pencil import family_row_within
-from ..numerics.sem import DIRICHLET, NATURAL, Form, Mesh
+from ..numerics.pencil import LAW_ORDERS, LAW_TOP, coarse_root, family_row_within, marginal_root
+from ..numerics.sem import DIRICHLET, NATURAL, Form, Mesh, graded_into
 from ..numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1, mp_root
 from .base import Configuration, Route, Solve, Walls, eigen_route
 
@@ -165,21 +165,65 @@ class Chute(Configuration):
         if not material.law.affine:
             return None
         mu_w = np.asarray(mu_walls, float)
-        mu_s, half, A2 = material.mu_s, 0.5 * size, material.A ** 2
+        mu_s, A2 = material.mu_s, material.A ** 2
         left = NATURAL if walls.bc == "neumann" else DIRICHLET
 
         def make(mesh: Mesh) -> tuple[Form, np.ndarray]:
             y = mesh.element_nodes()
             return Form(mesh, A2, mu_s * self.deficit(y, size), 1.0, left, NATURAL), self.shape(y, size)
 
-        ell = (A2 * half / max(float(np.max(mu_w)), mu_s)) ** (1.0 / 3.0)
-        k = max(int(math.ceil(math.log(half / ell) / math.log(4.0))), 0) if ell < half else 0
-        edges = np.concatenate([[0.0], np.geomspace(ell, half, k + 1)]) if k else np.array([0.0, half])
-        edges = Mesh(edges, 1).subdivided(half / 4).edges
-        row = family_row_within(make, edges, mu_w - mu_s, rtol)
+        row = family_row_within(make, self._edges(size, material, float(np.max(mu_w))), mu_w - mu_s, rtol)
         if not np.any(np.isfinite(row.value)):
             return None
         return -row.value, row.error, row.unknowns
+
+    def _edges(self, size: float, material: Material, mu_w: float) -> np.ndarray:
+        """Elements in y graded from the wall layer (Airy length (A^2 W/2 / mu_w)^(1/3),
+        ratio 4) and no longer than W/8."""
+        half = 0.5 * size
+        ell = (material.A ** 2 * half / max(mu_w, material.mu_s)) ** (1.0 / 3.0)
+        k = max(int(math.ceil(math.log(half / ell) / math.log(4.0))), 0) if ell < half else 0
+        edges = np.concatenate([[0.0], np.geomspace(ell, half, k + 1)]) if k else np.array([0.0, half])
+        return Mesh(edges, 1).subdivided(half / 4).edges
+
+    def spectral_law(self, size: float, material: Material, walls: Walls, rtol: float) -> Solve:
+        """Any law (the Jop law): the excess at which -(A^2 g')' - S(mu_w (1 - 2y/W)) g =
+        sigma g has sigma = 0, by Newton's method with the Hellmann-Feynman slope
+        (numerics.pencil.coarse_root, marginal_root), on a mesh graded from the wall
+        layer and into the law's own layer where mu_max - mu doubles."""
+        law, mu_s, A2 = material.law, material.mu_s, material.A ** 2
+        top = law.mu_max - mu_s
+        left = NATURAL if walls.bc == "neumann" else DIRICHLET
+
+        def make(mesh: Mesh, e: float) -> tuple[Form, np.ndarray]:
+            y = mesh.element_nodes()
+            f, c = self.shape(y, size), self.deficit(y, size)
+            ex = e * f - mu_s * c
+            gap = (top - e) + (mu_s + e) * c if math.isfinite(top) else None
+            S = np.asarray(law.source_excess(ex, gap), float)
+            dS = np.asarray(law.dsource_excess(ex, gap), float)
+            return Form(mesh, A2, -S, 1.0, left, NATURAL), -dS * f
+
+        def layer(e: float) -> float:
+            return (top - e) / (2.0 * (mu_s + e) / size) if math.isfinite(top) else math.inf
+
+        e = self.asymptotic(size, material, walls)
+        e = min(law.excess_for_source(e), 0.5 * top) if math.isfinite(top) else e
+        root = None
+        try:
+            for _ in range(6):  # the wall grading for the root found
+                graded_for = layer(e)
+                edges = graded_into(self._edges(size, material, mu_s + e), 0.5 * graded_for)
+                mesh = Mesh(edges, LAW_ORDERS[0])
+                e, root = coarse_root(make, mesh, e, top, LAW_TOP, root)
+                if layer(e) >= 0.5 * graded_for:
+                    break
+            else:
+                raise ConvergenceError("the wall grading did not settle")
+            r = marginal_root(make, mesh, LAW_ORDERS[1], e, root)
+        except ConvergenceError as exc:
+            raise ConvergenceError(f"chute at W/d={size:g}: {exc}; left to the generic solver") from None
+        return Solve(r.value, r.error, "spectral", r.unknowns)
 
     def charfun(self, size: float, material: Material, walls: Walls):
         """Eq. (3.19) as an mpmath function of the excess, at the current precision."""
@@ -211,12 +255,12 @@ class Chute(Configuration):
 
     def routes(self, material: Material, walls: Walls) -> tuple[Route, ...]:
         if not material.law.affine:
-            return (eigen_route(self),)
+            return (Route("spectral", self.spectral_law, interpolate=True), eigen_route(self))
         return (Route("closed", self.closed, self.closed_many, interpolate=True), Route("mpmath", self.mpmath),
                 eigen_route(self))
 
     def methods(self) -> tuple[str, ...]:
-        return ("closed", "mpmath", "eigen")
+        return ("closed", "spectral", "mpmath", "eigen")
 
 
     distance_text = "from the side wall"

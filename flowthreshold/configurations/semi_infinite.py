@@ -24,9 +24,9 @@ import numpy as np
 from ..errors import ConvergenceError
 from ..materials import Material
 from ..numerics import errormodel as em
-from ..numerics.pencil import RowValues, family_row_within, two_orders
+from ..numerics.pencil import LAW_ORDERS, LAW_TOP, RowValues, coarse_root, family_row_within, marginal_root, two_orders
 from ..numerics.roots import wkb_cut
-from ..numerics.sem import DIRICHLET, NATURAL, Eigen, Form, Mesh, lowest_continued, lowest_near, lowest_standard
+from ..numerics.sem import DIRICHLET, NATURAL, Form, Mesh, graded_into
 from ..numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1, mp_root
 from .base import Configuration, Outer, Route, Solve, Walls, eigen_route
 
@@ -41,10 +41,7 @@ GROWTH_BINDING_MIN = 1e-3
 """Phase-row points with mu_s + lambda below this fraction of mu_s (weakly bound
 modes, whose cut runs far out) are left to the generic solver."""
 GROWTH_CUT_MAX = 30.0
-LAW_ORDERS = (20, 28)
-LAW_TOP = 1e-6
-"""The any-law route leaves thresholds within this fraction of (mu_max - mu_s) below
-mu_max, and walls with no threshold below mu_max, to the generic solver."""
+
 MPMATH_MAX = 1e4
 """size/A beyond which the mpmath closed forms are not tried: their series stop
 converging at 30 digits near there (measured: shear-gravity at 1e4 took 68 s,
@@ -210,7 +207,7 @@ class SemiInfinite(Configuration):
             u = mesh.element_nodes()
             f, w, S, dS = parts(u, e)
             p = self.coefficients(u, size, material)[0]
-            return Form(mesh, p, -w * S, w, left, DIRICHLET), w * dS * f
+            return Form(mesh, p, -w * S, w, left, DIRICHLET), -w * dS * f
 
         def cut(e: float) -> float:
             def kappa(u):
@@ -220,25 +217,6 @@ class SemiInfinite(Configuration):
 
             return wkb_cut(kappa, CUT_DECAY, 1.5 * self.cut(size, material, e))  # from the linear law's cut
 
-        def sigma(mesh: Mesh, e: float, near: Eigen | None, root: Eigen | None = None):
-            """sigma(e) on ``mesh``: continued from ``near`` (the same mesh, a nearby e),
-            or shifted just below 0 when e is a root on another mesh (``root``)."""
-            frm, dq = make(mesh, e)
-            eig = None
-            if near is not None:
-                eig = lowest_continued(frm, -max(2.0 * abs(near.value), 1e-3 * near.scale),
-                                       near.vector[frm.free], scale=near.scale)
-            elif root is not None:
-                eig = lowest_near(frm, 0.0, delta=max(1e-4 * root.scale, 4.0 * abs(root.value)))
-            if eig is None:
-                eig = lowest_standard(frm)
-            g2 = eig.vector[frm.idx] ** 2
-            slope = -float(np.sum(frm.wq * dq * g2) / np.sum(frm.wq * frm.r * g2))
-            return eig, slope, frm
-
-        linear = self.asymptotic(size, material, walls)
-        e = min(law.excess_for_source(linear), 0.5 * top) if math.isfinite(top) else linear
-        U = 1.05 * cut(e)
         def layer(e: float) -> float:
             """The width in u of the law's wall layer: where mu_max - mu doubles (the Jop
             source's pole lies just beyond the wall as mu_w -> mu_max)."""
@@ -248,59 +226,27 @@ class SemiInfinite(Configuration):
             dgap = (mu_s + e) * float(c[0]) / 1e-3  # d(mu_max - mu)/du at the wall
             return (top - e) / dgap
 
-        def mesh_for(U: float, e: float) -> Mesh:
-            edges = Mesh(self.edges(size, material, U), LAW_ORDERS[0]).subdivided(U / GROWTH_ELEMENTS).edges
-            d = 0.5 * layer(e)
-            if d < edges[1]:  # graded into the layer, ratio 4
-                k = int(math.ceil(math.log(edges[1] / d) / math.log(4.0)))
-                edges = np.union1d(edges, edges[1] * 4.0 ** -np.arange(1, k + 1))
-            return Mesh(edges, LAW_ORDERS[0])
-
+        linear = self.asymptotic(size, material, walls)
+        e = min(law.excess_for_source(linear), 0.5 * top) if math.isfinite(top) else linear
+        U = 1.05 * cut(e)
         root = None
-        for _ in range(6):  # the cut and the wall grading for the root found
-            mesh = mesh_for(U, e)
-            graded_for = layer(e)
-            lo, hi = 0.0, top
-            near = None
-            for _it in range(60):
-                eig, slope, frm = sigma(mesh, e, near, root)
-                if eig.value > 0:
-                    lo = e
-                else:
-                    hi = e
-                if not slope < 0:
-                    raise ConvergenceError(f"{self.name}: the growth rate does not rise with mu_wall here")
-                step = -eig.value / slope
-                near = eig
-                if abs(step) <= 4 * em.EPS * e:
+        try:
+            for _ in range(6):  # the cut and the wall grading for the root found
+                edges = Mesh(self.edges(size, material, U), 1).subdivided(U / GROWTH_ELEMENTS).edges
+                mesh = Mesh(graded_into(edges, 0.5 * layer(e)), LAW_ORDERS[0])
+                graded_for = layer(e)
+                e, root = coarse_root(make, mesh, e, top, LAW_TOP, root)
+                need = 1.05 * cut(e)
+                if need <= U and layer(e) >= 0.5 * graded_for:
                     break
-                new = e + step
-                if not lo < new < hi:
-                    new = 0.5 * (lo + hi) if math.isfinite(hi) else 2.0 * e
-                if math.isfinite(top) and new > (1.0 - LAW_TOP) * top:
-                    raise ConvergenceError(f"{self.name}: the threshold is within {LAW_TOP:g} (mu_max - mu_s) of "
-                                           "mu_max (or there is none); left to the generic solver")
-                e = new
+                U = max(need, U)
             else:
-                raise ConvergenceError(f"{self.name}: Newton's method on the growth rate did not settle")
-            need = 1.05 * cut(e)
-            if need <= U and layer(e) >= 0.5 * graded_for:
-                break
-            U, root = max(need, U), near
-        else:
-            raise ConvergenceError(f"{self.name}: the domain cut did not settle at {self.size_symbol}/d={size:g}")
-        e_c = e
-        fine = mesh.with_order(LAW_ORDERS[1])
-        f1, s1, _ = sigma(fine, e_c, None, near)
-        e_f = e_c - f1.value / s1
-        f2, s2, frm = sigma(fine, e_f, f1)
-        last = -f2.value / s2
-        e_f += last
-        if np.max(frm.tails(f2.vector)) > 1e-8:
-            raise ConvergenceError(f"{self.name}: the marginal mode is not resolved on the u-mesh")
-        trunc = abs(e_f - e_c) + abs(last) + math.exp(-2 * CUT_DECAY) * f2.scale / abs(s2)
-        err = em.estimate(trunc, em.rounding_quotient(f2.scale, f2.unknowns, mesh.grading()) / abs(s2))
-        return Solve(e_f, err, "spectral", f2.unknowns)
+                raise ConvergenceError("the domain cut did not settle")
+            r = marginal_root(make, mesh, LAW_ORDERS[1], e, root, truncation=math.exp(-2 * CUT_DECAY))
+        except ConvergenceError as exc:
+            raise ConvergenceError(f"{self.name} at {self.size_symbol}/d={size:g}: {exc}; left to the generic "
+                                   "solver") from None
+        return Solve(r.value, r.error, "spectral", r.unknowns)
 
     def mpmath(self, size: float, material: Material, walls: Walls, rtol: float, dps: int = _MP_DIGITS) -> Solve:
         """The thesis' closed form in mpmath at ``dps`` digits, rooted next to the spectral root."""

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import errormodel as em
-from .sem import Eigen, Form, FormFamily, Mesh, lowest_inverse, lowest_near, lowest_standard
+from .sem import Eigen, Form, FormFamily, Mesh, lowest_continued, lowest_inverse, lowest_near, lowest_standard
 
 
 @dataclass(frozen=True)
@@ -155,3 +155,97 @@ def _sweep(fam: FormFamily, ts: np.ndarray, near: np.ndarray | None, scale: floa
             scale = eig.scale if scale is None else scale
         X[j] = x
     return est, X, below, float(scale) if scale is not None else 0.0
+
+
+LAW_ORDERS = (20, 28)
+"""Degrees of the any-law threshold routes (coarse Newton, fine correction)."""
+LAW_TOP = 1e-6
+"""The any-law routes leave thresholds within this fraction of (mu_max - mu_s) below
+mu_max, and walls with no threshold below mu_max, to the generic solver."""
+
+
+@dataclass(frozen=True)
+class MarginalRoot:
+    """Where the lowest eigenvalue sigma(e) of a family of forms crosses zero (see
+    :func:`marginal_root`): the root on the fine degree, its error, the unknowns,
+    the coarse eigenpair at the coarse root (to start a solve on another mesh)."""
+
+    value: float
+    error: float
+    unknowns: int
+    coarse: Eigen
+
+
+MakeAt = Callable[[Mesh, float], tuple[Form, np.ndarray]]
+"""(mesh, e) -> (the form whose lowest eigenvalue is sigma(e), d q/d e on the element nodes)."""
+
+
+def _sigma_at(make: MakeAt, mesh: Mesh, e: float, near: Eigen | None, root: Eigen | None):
+    """sigma(e), its slope d sigma/d e = int (dq/de) g^2 / int r g^2 (Hellmann-Feynman),
+    and the form: continued from ``near`` (this mesh, a nearby e), shifted just below 0
+    when e is a root found on another mesh (``root``), else an eigensolve."""
+    frm, dq = make(mesh, e)
+    eig = None
+    if near is not None:
+        eig = lowest_continued(frm, -max(2.0 * abs(near.value), 1e-3 * near.scale), near.vector[frm.free],
+                               scale=near.scale)
+    elif root is not None:
+        eig = lowest_near(frm, 0.0, delta=max(1e-4 * root.scale, 4.0 * abs(root.value)))
+    if eig is None:
+        eig = lowest_standard(frm)
+    g2 = eig.vector[frm.idx] ** 2
+    slope = float(np.sum(frm.wq * dq * g2) / np.sum(frm.wq * frm.r * g2))
+    return eig, slope, frm
+
+
+def coarse_root(make: MakeAt, mesh: Mesh, e: float, top: float, top_margin: float,
+                root: Eigen | None = None) -> tuple[float, Eigen]:
+    """Newton's method for sigma(e) = 0 on ``mesh`` (sigma decreasing in e), kept in
+    its bracket [0, top); ConvergenceError when it heads within ``top_margin`` of
+    ``top`` (no root there, or one this mesh cannot resolve) or does not settle.
+    Returns (root, the eigenpair there)."""
+    from ..errors import ConvergenceError
+
+    lo, hi = 0.0, top
+    near = None
+    for _ in range(60):
+        eig, slope, _ = _sigma_at(make, mesh, e, near, root)
+        if eig.value > 0:
+            lo = e
+        else:
+            hi = e
+        if not slope < 0:
+            raise ConvergenceError("the growth rate does not rise with mu_wall here")
+        step = -eig.value / slope
+        near = eig
+        if abs(step) <= 4 * em.EPS * e:
+            return e, eig
+        new = e + step
+        if not lo < new < hi:
+            new = 0.5 * (lo + hi) if math.isfinite(hi) else 2.0 * e
+        if math.isfinite(top) and new > (1.0 - top_margin) * top:
+            raise ConvergenceError(f"the threshold is within {top_margin:g} (mu_max - mu_s) of mu_max (or there is "
+                                   "none below it)")
+        e = new
+    raise ConvergenceError("Newton's method on the growth rate did not settle")
+
+
+def marginal_root(make: MakeAt, mesh: Mesh, fine: int, e_c: float, near: Eigen, truncation: float = 0.0
+                  ) -> MarginalRoot:
+    """From the coarse root ``e_c`` (eigenpair ``near``) on ``mesh``: two Newton steps on
+    degree ``fine``; error SAFETY * (|fine - coarse root| + the last step + truncation
+    (relative to the terms' size) + rounding, over the slope).  ConvergenceError when
+    the fine mode is not resolved (Legendre tails above 1e-8)."""
+    from ..errors import ConvergenceError
+
+    m = mesh.with_order(fine)
+    f1, s1, _ = _sigma_at(make, m, e_c, None, near)
+    e_f = e_c - f1.value / s1
+    f2, s2, frm = _sigma_at(make, m, e_f, f1, None)
+    last = -f2.value / s2
+    e_f += last
+    if np.max(frm.tails(f2.vector)) > 1e-8:
+        raise ConvergenceError("the marginal mode is not resolved on the mesh")
+    trunc = abs(e_f - e_c) + abs(last) + truncation * f2.scale / abs(s2)
+    err = em.estimate(trunc, em.rounding_quotient(f2.scale, f2.unknowns, mesh.grading()) / abs(s2))
+    return MarginalRoot(e_f, err, f2.unknowns, near)

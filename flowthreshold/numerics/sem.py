@@ -217,6 +217,16 @@ class Mesh:
         return Mesh(np.sort(np.concatenate([self.edges, mids])), self.order)
 
 
+def graded_into(edges: np.ndarray, width: float, ratio: float = 4.0) -> np.ndarray:
+    """``edges`` with elements added towards the first edge, shrinking by ``ratio``,
+    until the first is at most ``width`` long (a layer at the left end)."""
+    if not width < edges[1] - edges[0]:
+        return edges
+    first = edges[1] - edges[0]
+    k = int(math.ceil(math.log(first / width) / math.log(ratio)))
+    return np.union1d(edges, edges[0] + first * ratio ** -np.arange(1.0, k + 1))
+
+
 @dataclass(frozen=True)
 class End:
     """One end of a form: ``dirichlet`` removes the node; otherwise ``robin``
