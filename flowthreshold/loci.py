@@ -55,12 +55,19 @@ def locus(configuration: str | Configuration, sizes: Sequence[float] | np.ndarra
         return Locus(cfg, walls, material, arrays,
                      f"chebyshev interpolation in log(size), {arrays.resolution} nodes")
     batch = _batch(cfg, grid, material, walls, method, tol)
+    if batch and all(b is not None for b in batch):  # every point at once: arrays, no per-point objects
+        if progress is not None:
+            progress(grid.size, grid.size)
+        return Locus(cfg, walls, material, LocusArrays(grid, np.array([b.excess for b in batch]),
+                                                       np.array([b.error for b in batch]), batch[0].method,
+                                                       batch[0].resolution), "vectorised")
     if any(b is not None for b in batch):
         route_name = "vectorised"
     points = []
     for i, s in enumerate(grid):
         s = float(s)
-        r = batch[i]
+        sv = batch[i]
+        r = None if sv is None else result(cfg, s, material, walls, sv)
         if r is None:
             try:
                 r = result(cfg, s, material, walls, solve(cfg, s, material, walls, method, tol))
@@ -174,16 +181,18 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
 
 def _batch(cfg: Configuration, grid: np.ndarray, material: Material, walls, method: str, tol: float) -> list:
     """The first route's vectorised form where it has one (``auto`` or that
-    route named); points that miss the tolerance are left (None) to ``solve``."""
+    route named): a Solve per point, None where it misses the tolerance (left to
+    ``solve``)."""
     routes = cfg.routes(material, walls)
     first = routes[0] if method == "auto" else next((r for r in routes if r.method == method), None)
     none: list = [None] * grid.size
     if first is None or first.many is None:
         return none
     out = []
-    for s, sv in zip(grid, first.many(grid, material, walls), strict=True):
-        ok = sv is not None and (sv.excess == 0.0 or em.meets(sv.error, sv.excess, tol))
-        out.append(result(cfg, float(s), material, walls, sv) if ok else None)
+    for sv in first.many(grid, material, walls):
+        ok = sv is not None and math.isfinite(sv.excess) and sv.excess >= 0 and (
+            sv.excess == 0.0 or em.meets(sv.error, sv.excess, tol))
+        out.append(sv if ok else None)
     return out
 
 
