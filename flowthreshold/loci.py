@@ -145,10 +145,22 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
             cache[t] = solve(cfg, math.exp(t), material, walls, "auto", node_tol)
         return cache[t]
 
+    many = routes[0].many
+
+    def nodes(ts: np.ndarray) -> list:
+        """The nodes not yet solved, at once by the first route's vectorised form
+        where it has one (its values meeting node_tol are kept), the rest one by one."""
+        todo = [float(t) for t in ts if float(t) not in cache]
+        if many is not None and len(todo) > 1:
+            for t, sv in zip(todo, many(np.exp(np.array(todo)), material, walls), strict=True):
+                if sv is not None and sv.excess > 0 and em.meets(sv.error, sv.excess, node_tol):
+                    cache[t] = sv
+        return [node(float(t)) for t in ts]
+
     try:
         for n in NODES:
             ts = chebfit.nodes(n, a, b)
-            sv = [node(float(t)) for t in ts]
+            sv = nodes(ts)
             e = np.array([v.excess for v in sv])
             if not np.all(e > 0):
                 return None
@@ -161,8 +173,7 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
             mids = 0.5 * (ts[1:] + ts[:-1])
             pick = mids[np.linspace(0, mids.size - 1, CHECKS).round().astype(int)]
             worst = 0.0
-            for t in pick:
-                direct = node(float(t))
+            for t, direct in zip(pick, nodes(pick), strict=True):
                 interp = math.exp(float(chebfit.evaluate(c, np.array([t]), a, b)[0]) + power * t)
                 worst = max(worst, abs(interp - direct.excess) / direct.excess - direct.error / direct.excess)
             if worst > est / 3:

@@ -74,3 +74,19 @@ def test_spectral_route_is_named_and_used():
     assert r.method == "spectral" and r.resolution and r.resolution < 200
     assert ft.threshold("chute", 20).method == "closed"
     assert ft.threshold("incline", 10).method == "closed"
+
+
+@pytest.mark.parametrize("config", ["annular", "shear-gravity"])
+@pytest.mark.parametrize("bc", ["neumann", "dirichlet"])
+def test_a_locus_at_the_table_sizes_is_one_family_solve_and_meets_1e12(config, bc):
+    """The table's 21 sizes (1 to 1000) at once: one mesh, the pencil continued across
+    the sizes (SemiInfinite.spectral_many), each size with its own estimate."""
+    rows = [r for r in THRESHOLDS if r["configuration"] == config and r["bc"] == bc and r["mu_s"] == "0.272"]
+    sizes = [float(r["size"]) for r in rows]
+    L = ft.locus(config, sizes, material_of(rows[0]), bc=bc)
+    assert L.route == "vectorised" and all(p.result.method == "spectral" for p in L.points)
+    chk = Check(1e-12)
+    for row, p in zip(rows, L.points, strict=True):
+        chk((config, bc, row["size"]), p.result.excess, p.result.error_estimate, float(row["excess"]))
+    worst, ratio = chk.done()
+    assert ratio <= 1 / 3

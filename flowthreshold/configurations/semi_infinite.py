@@ -24,7 +24,16 @@ import numpy as np
 from ..errors import ConvergenceError
 from ..materials import Material
 from ..numerics import errormodel as em
-from ..numerics.pencil import LAW_ORDERS, LAW_TOP, RowValues, coarse_root, family_row_within, marginal_root, two_orders
+from ..numerics.pencil import (
+    LAW_ORDERS,
+    LAW_TOP,
+    RowValues,
+    coarse_root,
+    family_row,
+    family_row_within,
+    marginal_root,
+    two_orders,
+)
 from ..numerics.roots import wkb_cut
 from ..numerics.sem import DIRICHLET, NATURAL, Form, Mesh, graded_into
 from ..numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1, mp_root
@@ -34,6 +43,9 @@ CUT_DECAY = 40.0
 ELEMENTS = 3
 ORDERS = (20, 28)
 _MP_DIGITS = 30
+MANY_MIN = 8
+"""Fewer sizes than this are solved one by one."""
+MANY_ELEMENTS = 40
 GROWTH_ELEMENTS = 4
 """Uniform elements over the cut domain added to the wall-graded ones for phase rows."""
 GROWTH_PASSES = 4
@@ -248,6 +260,46 @@ class SemiInfinite(Configuration):
                                    "solver") from None
         return Solve(r.value, r.error, "spectral", r.unknowns)
 
+    def spectral_many(self, sizes: np.ndarray, material: Material, walls: Walls) -> list[Solve | None]:
+        """``spectral`` at many sizes on one mesh.  With tau = (size/A)^2 the pencil is
+        -(p g')' + tau q1 g = (e tau) r1 g, q1 and r1 its coefficients at size = A: one
+        family in tau (numerics.pencil.family_row, continued across the sizes in
+        log-log), whose lowest eigenvalue over tau is the excess.  The mesh is graded
+        geometrically (ratio <= 4) from the Airy length of the largest size and cut for
+        the smallest; each size keeps its own two-degree estimate and its own cut is
+        checked; None marks a size left to ``spectral``."""
+        sizes = np.asarray(sizes, float)
+        out: list[Solve | None] = [None] * sizes.size
+        if sizes.size < MANY_MIN:
+            return out
+        A = material.A
+        left = NATURAL if walls.bc == "neumann" else DIRICHLET
+        guess = [(1.3 + 2.0 * A / s) * self.asymptotic(s, material, walls) for s in sizes.tolist()]
+        small = np.argsort(sizes)[:3]
+        U = 1.05 * max(self.cut(float(sizes[k]), material, guess[k]) for k in small)
+        d = min(self.airy_length(float(np.max(sizes)), material), U / 4)
+        k = max(int(math.ceil(math.log(U / d) / math.log(4.0))), 1)
+        edges = np.concatenate([[0.0], np.geomspace(d, U, k + 1)])
+        edges = Mesh(edges, 1).subdivided(U / GROWTH_ELEMENTS).edges
+        if edges.size - 1 > MANY_ELEMENTS:
+            return out
+
+        def make(mesh: Mesh) -> tuple[Form, np.ndarray]:
+            p, q1, r1 = self.coefficients(mesh.element_nodes(), A, material)  # at size = A: P = 1
+            return Form(mesh, p, 0.0, r1, left, DIRICHLET), -np.asarray(q1, float)
+
+        tau = (sizes / A) ** 2
+        try:
+            row = family_row(make, Mesh(edges, ORDERS[0]), *ORDERS, tau, truncation=math.exp(-2 * CUT_DECAY),
+                             geometric=True)
+        except ConvergenceError:
+            return out
+        e, err = row.value / tau, row.error / tau
+        for j, s in enumerate(sizes.tolist()):
+            if np.isfinite(e[j]) and e[j] > 0 and self.cut(s, material, float(e[j])) <= U:
+                out[j] = Solve(float(e[j]), float(err[j]), "spectral", row.unknowns)
+        return out
+
     def mpmath(self, size: float, material: Material, walls: Walls, rtol: float, dps: int = _MP_DIGITS) -> Solve:
         """The thesis' closed form in mpmath at ``dps`` digits, rooted next to the spectral root."""
         if size / material.A > MPMATH_MAX:
@@ -267,7 +319,8 @@ class SemiInfinite(Configuration):
             return (eigen_route(self),)
         if not material.law.affine:
             return (Route("spectral", self.spectral_law, interpolate=True), eigen_route(self))
-        return (Route("spectral", self.spectral, interpolate=True), Route("mpmath", self.mpmath), eigen_route(self))
+        return (Route("spectral", self.spectral, self.spectral_many, interpolate=True), Route("mpmath", self.mpmath),
+                eigen_route(self))
 
     def methods(self) -> tuple[str, ...]:
         return ("spectral", "mpmath", "eigen")

@@ -46,7 +46,7 @@ class RowValues:
 
 
 def family_row(make: Callable[[Mesh], tuple[Form, np.ndarray]], mesh: Mesh, coarse: int, fine: int,
-               t: np.ndarray, truncation: float = 0.0) -> RowValues:
+               t: np.ndarray, truncation: float = 0.0, geometric: bool = False) -> RowValues:
     """The lowest eigenvalue sigma_j of a(g, g) - t_j b(g, g) = sigma m(g, g) for every
     t_j, at degrees ``coarse`` and ``fine`` on one mesh (the fine value; error
     SAFETY * (|difference| + truncation * scale + rounding)).  ``make(mesh)`` gives the
@@ -64,8 +64,8 @@ def family_row(make: Callable[[Mesh], tuple[Form, np.ndarray]], mesh: Mesh, coar
     ts = t[order]
     fc = FormFamily(*make(mesh.with_order(coarse)))
     ff = FormFamily(*make(mesh.with_order(fine)))
-    est_c, xc, below_c, scale = _sweep(fc, ts, None)
-    est_f, xf, below_f, _ = _sweep(ff, ts, est_c, scale)
+    est_c, xc, below_c, scale = _sweep(fc, ts, None, geometric=geometric)
+    est_f, xf, below_f, _ = _sweep(ff, ts, est_c, scale, geometric=geometric)
     vc, _ = fc.quotients(ts, xc)
     vf, sf = ff.quotients(ts, xf)
     for k in np.nonzero(~((vc >= below_c) & (vf >= below_f)))[0]:  # cannot happen with a factor: recompute
@@ -110,7 +110,7 @@ eps of the quotient's terms."""
 
 
 def _sweep(fam: FormFamily, ts: np.ndarray, near: np.ndarray | None, scale: float | None = None,
-           maxit: int = 40):
+           maxit: int = 40, geometric: bool = False):
     """Lowest eigenpairs of the members at ascending ``ts`` (see :func:`family_row`):
     (estimates, vectors, the shift each was iterated with, the terms' size).
     ``near``: close estimates from a coarser degree (the shift goes just below
@@ -123,19 +123,25 @@ def _sweep(fam: FormFamily, ts: np.ndarray, near: np.ndarray | None, scale: floa
     x = None
     for j in range(n):
         solve = None
+        # the size of the quotient's terms here: the first point's, scaled with sigma on decades
+        here = scale if not (geometric and j >= 1 and scale is not None) else scale * est[j - 1] / est[0]
         if near is not None:
-            below[j] = near[j] - max(1e-6 * abs(near[j]), 1e-9 * (scale or abs(near[j])))
+            below[j] = near[j] - max(1e-6 * abs(near[j]), 1e-9 * (here or abs(near[j])))
+        elif j >= 1 and geometric and j >= 2 and est[j - 1] > 0 and est[j - 2] > 0:
+            k = math.log(est[j - 1] / est[j - 2]) / math.log(ts[j - 1] / ts[j - 2])
+            pred = est[j - 1] * (ts[j] / ts[j - 1]) ** k
+            below[j] = pred - 0.25 * abs(pred - est[j - 1]) - 1e-6 * abs(pred)
         elif j >= 1:
             step = abs(est[j - 1] - est[j - 2]) if j >= 2 else 0.0
             pred = 2 * est[j - 1] - est[j - 2] if j >= 2 else est[j - 1]
-            below[j] = min(pred, est[j - 1]) - max(2.0 * step, 1e-3 * (scale or abs(est[j - 1])))
-        if x is not None and scale is not None and np.isfinite(below[j]):
+            below[j] = min(pred, est[j - 1]) - max(2.0 * step, 1e-3 * (here or abs(est[j - 1])))
+        if x is not None and here is not None and np.isfinite(below[j]):
             solve = fam.factor(float(ts[j]), float(below[j]))
         done = False
         if solve is not None:
             prev = math.inf
             y = x
-            settle = SETTLE_ULPS * em.EPS * scale
+            settle = SETTLE_ULPS * em.EPS * here
             for _ in range(maxit):
                 mx = M * y
                 z = solve(mx)
