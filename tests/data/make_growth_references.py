@@ -13,7 +13,8 @@ where e_thr(mu_s') is the first (ground-state) root of the thesis' closed form
 (Bessel K of imaginary order, Whittaker W, Airy) for the material with mu_s',
 found by ``make_references.first_root`` (a scan upward from 0, then Illinois).
 h increases with lambda; it is bracketed below mu_wall - mu_s (where h =
-e_thr > 0) by stepping down, and rooted by Illinois to 1e-22.
+e_thr > 0) by stepping down, and rooted by Illinois (``make_references.refine``,
+to 10^(8 - DPS) relative).
 
 Run:  python tests/data/make_growth_references.py   (about 10 minutes on 2 cores)
 Columns: configuration, bc, mu_s, A, size, mu_wall, growth_rate (25 digits).
@@ -29,7 +30,7 @@ from pathlib import Path
 import mpmath as mp
 
 sys.path.insert(0, str(Path(__file__).parent))
-from make_references import asym, first_root  # noqa: E402  (independent of the package)
+from make_references import asym, first_root, refine  # noqa: E402  (independent of the package)
 
 DPS = 32
 OUT = Path(__file__).with_name("growth.csv")
@@ -66,28 +67,7 @@ def growth_rate(config: str, bc: str, size: float, mu_wall: str) -> str:
             lo = hi - step
         else:
             raise RuntimeError(f"no bracket: {config} {bc} {size} {mu_wall}")
-        tol = mp.mpf(10) ** -22
-        side = 0
-        a_, b_, fa, fb = lo, hi, flo, fhi
-        while abs(b_ - a_) > tol * max(abs(b_), mp.mpf(10) ** -6):
-            c = (a_ * fb - b_ * fa) / (fb - fa)
-            if not (min(a_, b_) < c < max(a_, b_)):
-                c = (a_ + b_) / 2
-            fc = h(c)
-            if fc == 0:
-                a_ = b_ = c
-                break
-            if mp.sign(fc) == mp.sign(fb):
-                b_, fb = c, fc
-                if side == -1:
-                    fa /= 2
-                side = -1
-            else:
-                a_, fa = c, fc
-                if side == 1:
-                    fb /= 2
-                side = 1
-        return mp.nstr((a_ + b_) / 2, 25)
+        return mp.nstr(refine(h, lo, hi, flo, fhi), 25)
 
 
 def job(args):
