@@ -13,6 +13,13 @@ Sturm-Liouville theory), on [0, U] with U where the WKB decay exponent of the
 mode reaches CUT_DECAY = 40 (the cut moves the eigenvalue by ~exp(-80)), with
 elements graded from the Airy length at the wall, at two polynomial degrees
 (errormodel: the finer value, SAFETY * (difference + rounding)).
+
+The same pencil gives three more routes: ``spectral_many`` (many sizes at once:
+divided by P^2 it is one family in tau = (size/A)^2 on one mesh), ``growth_rates``
+(a phase-grid row: the family in the excess with the weight w = r / f, since a
+growth rate lambda shifts mu_s to mu_s + lambda) and ``spectral_law`` (a law not
+affine in mu: Newton's method on the growth rate).  The cuts of the linear law
+are closed forms (``cut_from``).
 """
 
 from __future__ import annotations

@@ -11,7 +11,10 @@ quadrature (so the weight matrix is diagonal).  Elements share their end nodes
 (g continuous; g' continuous in the weak sense), a Dirichlet end removes its
 node, a Robin end adds c g^2.  The matrices are symmetric, so the eigensolvers
 are ``eigh`` (dense) or banded Cholesky with block inverse iteration (many
-elements: cost linear in the number of elements).
+elements: cost linear in the number of elements); inverse iterations from a known
+shift factor with LAPACK's banded Cholesky (bandwidth the degree).  A family of
+forms that differ only in their potential (:class:`FormFamily`) shares the
+stiffness, so a member is one diagonal update.
 
 The eigenvalue returned is not the eigensolver's: it is the Rayleigh quotient
 of the eigenvector, summed element by element from quadrature terms
@@ -690,8 +693,8 @@ def lowest_standard(form: Form) -> Eigen:
 def lowest_near(form: Form, mu0: float, start: np.ndarray | None = None, steps: int = 4,
                 delta: float | None = None) -> Eigen:
     """The lowest eigenpair by inverse iteration with the shift s = mu0 - delta just
-    below a close estimate ``mu0`` (default delta = 1e-6 |mu0|; dense or banded
-    Cholesky by size): the factor of a - s m exists only when s is below the lowest
+    below a close estimate ``mu0`` (default delta = 1e-6 |mu0|; banded Cholesky,
+    :func:`_factor`): the factor of a - s m exists only when s is below the lowest
     eigenvalue, and the iteration then contracts by (mu_1 - s)/(mu_2 - s) a step.
     Falls back to :func:`lowest` when the shift is not below it."""
     M = form.mass()
