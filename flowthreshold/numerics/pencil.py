@@ -10,7 +10,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import errormodel as em
-from .sem import Eigen, Form, FormFamily, Mesh, lowest_continued, lowest_inverse, lowest_near, lowest_standard
+from .sem import (
+    Eigen,
+    Form,
+    FormFamily,
+    Mesh,
+    lowest_bracketed,
+    lowest_continued,
+    lowest_inverse,
+    lowest_near,
+    lowest_standard,
+)
 
 
 @dataclass(frozen=True)
@@ -193,12 +203,15 @@ def _sigma_at(make: MakeAt, mesh: Mesh, e: float, near: Eigen | None, root: Eige
     frm, dq = make(mesh, e)
     eig = None
     if near is not None:
+        # far from the root a Newton step needs sigma only to ~1e-3 sigma_prev^2 / scale
+        # (its own error is ~sigma_prev^2): settle to that, to eps as the root nears
+        loose = 1e-3 * near.value ** 2 / (SETTLE_ULPS * em.EPS * near.scale)
         eig = lowest_continued(frm, -max(2.0 * abs(near.value), 1e-3 * near.scale), near.vector[frm.free],
-                               scale=near.scale)
+                               scale=max(near.scale, loose))
     elif root is not None:
         eig = lowest_near(frm, 0.0, delta=max(1e-4 * root.scale, 4.0 * abs(root.value)))
     if eig is None:
-        eig = lowest_standard(frm)
+        eig = lowest_bracketed(frm)
     g2 = eig.vector[frm.idx] ** 2
     slope = float(np.sum(frm.wq * dq * g2) / np.sum(frm.wq * frm.r * g2))
     return eig, slope, frm
