@@ -150,3 +150,18 @@ def test_family_row_is_the_lowest_eigenvalue_of_each_member():
         ref = sla.eigh(member.dense(), np.diag(member.mass()), eigvals_only=True)[0]
         assert row.value[k] == pytest.approx(ref, abs=1e-12 * row.scale[k])
         assert row.error[k] < 1e-10
+
+
+@pytest.mark.parametrize("shift", [-5.0, 0.0, 3.0])
+def test_lowest_bracketed_finds_the_lowest_eigenvalue_of_any_sign(shift):
+    """Cholesky bisection + inverse iteration against a dense generalized eigensolve."""
+    import scipy.linalg as sla
+
+    from flowthreshold.numerics.sem import DIRICHLET, lowest_bracketed
+
+    m = Mesh(np.array([0.0, 0.3, 1.0, 2.5]), 12)
+    x = m.element_nodes()
+    frm = Form(m, 1.0 + 0.5 * x, shift + np.cos(3 * x), 1.0 + x, NATURAL, DIRICHLET)
+    ref = sla.eigh(frm.dense(), np.diag(frm.mass()), eigvals_only=True)[0]
+    eig = lowest_bracketed(frm)
+    assert eig.value == pytest.approx(ref, abs=1e-12 * eig.scale)
