@@ -769,28 +769,33 @@ def lowest_continued(form: Form, below: float, start: np.ndarray, maxit: int = 4
     return None
 
 
-def lowest_bracketed(form: Form, bisections: int = 12) -> Eigen:
+def lowest_bracketed(form: Form, bisections: int = 80) -> Eigen:
     """The lowest eigenpair without an eigensolver, for an eigenvalue of any sign:
     the Cholesky oracle (a factor of a - s m exists only for s below the lowest
     eigenvalue) bisects between a lower bound (:func:`_lower_bound`) and the Rayleigh
-    quotient of the constant vector, then inverse iteration from the last shift below
-    runs until the Wielandt estimate settles (:func:`lowest_continued`).  Falls back to
-    :func:`lowest_standard` when the bound fails or the iteration does not settle."""
+    quotient of the constant vector until the bracket is 2 % of the eigenvalue's size,
+    then inverse iteration from the shift below runs until the Wielandt estimate
+    settles (:func:`lowest_continued`; the contraction is then at most ~0.02 of the
+    gap).  The result is certified: a factor just below it (1e-6 of its size) must
+    exist, so it is within that of the lowest eigenvalue.  Otherwise, and when the
+    bound fails, :func:`lowest_standard`."""
     lo, _ = _lower_bound(form)
     hi, scale = form.quotient(form.full(np.ones(form.unknowns)))
     if _factor(form, lo) is None or not hi > lo:
         return lowest_standard(form)
-    width = hi - lo
+    floor = 1e-3 * scale
     for _ in range(bisections):
+        if hi - lo <= 0.02 * max(abs(hi), floor):
+            break
         mid = 0.5 * (lo + hi)
         if _factor(form, mid) is None:
             hi = mid
         else:
             lo = mid
-        if hi - lo <= 0.02 * width:
-            break
     eig = lowest_continued(form, lo, np.ones(form.unknowns), maxit=60, scale=scale)
-    return eig if eig is not None else lowest_standard(form)
+    if eig is None or _factor(form, eig.value - 1e-6 * max(abs(eig.value), floor)) is None:
+        return lowest_standard(form)
+    return eig
 
 
 def lowest_inverse(form: Form, upper: float, tol_bracket: float = 0.1, steps: int = 10) -> Eigen:
