@@ -17,6 +17,7 @@ import statistics
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from importlib import resources
 from typing import TypeVar
 
@@ -234,7 +235,7 @@ def run_bench(names=None, sizes=BENCH_SIZES, timeout: float = 30.0, loci: bool =
         if not all((n, float(s)) in refs for n in names):
             raise InputError(f"size={s:g} has no shipped reference; allowed: {', '.join(f'{v:g}' for v in BENCH_SIZES)}")
     jobs = [(n, float(s), label, fn) for n in names for s in sizes for label, fn in _methods(n, float(s))]
-    total = len(jobs) + (2 * len(names) if loci else 0)
+    total = len(jobs) + (len(names) if loci else 0)
     rows = []
     for k, (name, size, label, fn) in enumerate(jobs):
         bc = configurations.get(name).walls().bc
@@ -250,24 +251,19 @@ def run_bench(names=None, sizes=BENCH_SIZES, timeout: float = 30.0, loci: bool =
         if progress:
             progress(k + 1, total)
     timings = []
+    work: list[WorkTiming] = []
     if loci:
         grid = np.geomspace(*LOCUS_GRID)
         for j, name in enumerate(names):
-            L = locus(name, grid)
-            _, sec, _ = timed(_locus_time(locus, name, grid), timeout * 10)
+            L, sec, _ = timed(partial(locus, name, grid), timeout * 10)
             worst = float(np.nanmax(np.where(L.excess > 0, L.error_estimates / L.excess, 0.0)))
             comp = [r.seconds for r in rows if r.configuration == name and r.method.startswith("competitor: Cheb")
                     and r.seconds is not None and LOCUS_GRID[0] <= r.size <= LOCUS_GRID[1]]
             csec = statistics.median(comp) * grid.size if comp else None
             timings.append(LocusTiming(name, grid.size, sec, worst, L.route, csec, csec / sec if csec else None))
-            if progress:
-                progress(len(jobs) + j + 1, total)
-    work: list[WorkTiming] = []
-    if loci:
-        for j, name in enumerate(names):
             work.extend(_work(name, timeout * 10))
             if progress:
-                progress(len(jobs) + len(names) + j + 1, total)
+                progress(len(jobs) + j + 1, total)
     return Bench(tuple(rows), tuple(timings), machine(), tuple(work))
 
 
@@ -279,22 +275,13 @@ def _work(name: str, timeout: float) -> list[WorkTiming]:
 
     (m0, m1, nm), (s0, s1, ns) = PHASE_GRID
     mus, sizes = np.linspace(m0, m1, nm), np.linspace(s0, s1, ns)
-    P, sec, _ = timed(lambda: phase(name, mus, sizes), timeout)
+    P, sec, _ = timed(partial(phase, name, mus, sizes), timeout)
     routes = ", ".join(f"{k} {v}" for k, v in Counter(m for row in P.method for m in row).items())
     out = [WorkTiming(name, f"phase {nm} x {ns}", sec, routes)]
     for lo, hi, n in (WIDE_LOCUS, BIG_LOCUS):
-        grid = np.geomspace(lo, hi, n)
-
-        def run(g: np.ndarray = grid):
-            return locus(name, g)
-
-        L, sec, _ = timed(run, timeout)
+        L, sec, _ = timed(partial(locus, name, np.geomspace(lo, hi, n)), timeout)
         out.append(WorkTiming(name, f"locus, {n} sizes {lo:g}..{hi:g}", sec, L.route))
     return out
-
-
-def _locus_time(locus, name: str, grid) -> Callable[[], float]:
-    return lambda: float(locus(name, grid).excess[0])
 
 
 def machine() -> str:

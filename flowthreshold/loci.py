@@ -47,22 +47,16 @@ def locus(configuration: str | Configuration, sizes: Sequence[float] | np.ndarra
     walls = walls_for(cfg, material, bc, surface, outer_radius, depth, float(np.max(grid)) if outer_radius else None)
     method = checks.choice("method", method, METHODS)
     tol = checks.rtol(rtol) if rtol is not None else default_rtol(cfg, material, walls, method)
-    route_name = "per-point"
     arrays = _interpolated(cfg, grid, material, walls, method, tol)
     if arrays is not None:
-        if progress is not None:
-            progress(grid.size, grid.size)
-        return Locus(cfg, walls, material, arrays,
-                     f"chebyshev interpolation in log(size), {arrays.resolution} nodes")
+        return _at_once(cfg, walls, material, arrays, f"chebyshev interpolation in log(size), {arrays.resolution} "
+                        "nodes", progress)
     batch = _batch(cfg, grid, material, walls, method, tol)
-    if batch and all(b is not None for b in batch):  # every point at once: arrays, no per-point objects
-        if progress is not None:
-            progress(grid.size, grid.size)
-        return Locus(cfg, walls, material, LocusArrays(grid, np.array([b.excess for b in batch]),
-                                                       np.array([b.error for b in batch]), batch[0].method,
-                                                       batch[0].resolution), "vectorised")
-    if any(b is not None for b in batch):
-        route_name = "vectorised"
+    if batch and all(b is not None for b in batch):
+        return _at_once(cfg, walls, material, LocusArrays(grid, np.array([b.excess for b in batch]),
+                                                          np.array([b.error for b in batch]), batch[0].method,
+                                                          batch[0].resolution), "vectorised", progress)
+    route_name = "vectorised" if any(b is not None for b in batch) else "per-point"
     points = []
     for i, s in enumerate(grid):
         s = float(s)
@@ -81,6 +75,14 @@ def locus(configuration: str | Configuration, sizes: Sequence[float] | np.ndarra
         if progress is not None:
             progress(i + 1, grid.size)
     return Locus(cfg, walls, material, tuple(points), route_name)
+
+
+def _at_once(cfg: Configuration, walls, material: Material, arrays: LocusArrays, route: str,
+             progress: Progress | None) -> Locus:
+    """A locus computed for every size at once: held as arrays, no per-point objects."""
+    if progress is not None:
+        progress(arrays.sizes.size, arrays.sizes.size)
+    return Locus(cfg, walls, material, arrays, route)
 
 
 def plateau(configuration: str | Configuration, sizes: Sequence[float] | np.ndarray, v: float,
@@ -271,9 +273,11 @@ def phase(configuration: str | Configuration, mu_walls: Sequence[float] | np.nda
         how = ["eigen"] * m_arr.size
         if own is not None:
             lam[i], err[i] = own[0], own[1]
-            left = [j for j in left if not np.isfinite(lam[i, j])]
-            res[i] = np.where(np.isfinite(lam[i]), own[2], 0)
-            how = ["eigen" if j in left else ("closed" if own[2] == 0 else "pencil") for j in range(m_arr.size)]
+            mine = np.isfinite(lam[i])
+            left = np.nonzero(~mine)[0].tolist()
+            res[i] = np.where(mine, own[2], 0)
+            kind = "pencil" if own[2] else "closed"  # unknowns per solve, 0 for a formula
+            how = [kind if m else "eigen" for m in mine]
             done += m_arr.size - len(left)
             if progress is not None:
                 progress(done, lam.size)

@@ -179,10 +179,8 @@ class Configuration:
         return e * self.shape(x, size) - mu_s * self.deficit(x, size)
 
     def gap_field(self, x, e: float, size: float, material: Material) -> np.ndarray:
-        """mu_max - mu(x) at wall excess e: (mu_max - mu_wall) + mu_wall (1 - f), no
-        cancellation at the wall, where a law singular at mu_max (Jop) needs it."""
-        top = material.law.mu_max - material.mu_s
-        return (top - e) + (material.mu_s + e) * self.deficit(np.asarray(x, float), size)
+        """mu_max - mu(x) at wall excess e (:func:`wall_gap` of the deficit 1 - f)."""
+        return wall_gap(self.deficit(np.asarray(x, float), size), e, material)
 
     def problem(self, mu_wall: float, size: float, material: Material, walls: Walls) -> StabilityProblem:
         """The linear-stability problem of g = 0 at wall stress ratio ``mu_wall``."""
@@ -262,6 +260,23 @@ class Configuration:
 
     def __repr__(self) -> str:
         return f"<configuration {self.name}>"
+
+
+def wall_gap(c, e: float, material: Material):
+    """mu_max - mu where mu = mu_w f, mu_w = mu_s + e, c = 1 - f:
+    (mu_max - mu_w) + mu_w c, without cancellation at the wall, where a law singular at
+    mu_max (Jop) needs it."""
+    return (material.law.mu_max - material.mu_s - e) + (material.mu_s + e) * c
+
+
+def law_source(material: Material, f, c, e: float) -> tuple[np.ndarray, np.ndarray]:
+    """S(mu) and dS/dmu where mu = mu_w f (c = 1 - f, both given without cancellation),
+    formed from the excess e f - mu_s c and, for a law singular at mu_max, the gap
+    :func:`wall_gap`."""
+    law = material.law
+    ex = e * f - material.mu_s * c
+    gap = wall_gap(c, e, material) if math.isfinite(law.mu_max) else None
+    return np.asarray(law.source_excess(ex, gap), float), np.asarray(law.dsource_excess(ex, gap), float)
 
 
 def infinite(walls: Walls) -> float:

@@ -32,9 +32,9 @@ from ..materials import Material
 from ..numerics import errormodel as em
 from ..numerics import roots
 from ..numerics.pencil import LAW_ORDERS, LAW_TOP, coarse_root, family_row_within, marginal_root
-from ..numerics.sem import DIRICHLET, NATURAL, Form, Mesh, graded_into
+from ..numerics.sem import DIRICHLET, NATURAL, Form, Mesh, geometric_edges, graded_into
 from ..numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1, mp_root
-from .base import Configuration, Route, Solve, Walls, eigen_route
+from .base import Configuration, Route, Solve, Walls, eigen_route, law_source
 
 _RATIO = 1.3
 _MP_DIGITS = 30
@@ -182,9 +182,7 @@ class Chute(Configuration):
         ratio 4) and no longer than W/8."""
         half = 0.5 * size
         ell = (material.A ** 2 * half / max(mu_w, material.mu_s)) ** (1.0 / 3.0)
-        k = max(int(math.ceil(math.log(half / ell) / math.log(4.0))), 0) if ell < half else 0
-        edges = np.concatenate([[0.0], np.geomspace(ell, half, k + 1)]) if k else np.array([0.0, half])
-        return Mesh(edges, 1).subdivided(half / 4).edges
+        return Mesh(geometric_edges(ell, half), 1).subdivided(half / 4).edges
 
     def spectral_law(self, size: float, material: Material, walls: Walls, rtol: float) -> Solve:
         """Any law (the Jop law): the excess at which -(A^2 g')' - S(mu_w (1 - 2y/W)) g =
@@ -197,11 +195,8 @@ class Chute(Configuration):
 
         def make(mesh: Mesh, e: float) -> tuple[Form, np.ndarray]:
             y = mesh.element_nodes()
-            f, c = self.shape(y, size), self.deficit(y, size)
-            ex = e * f - mu_s * c
-            gap = (top - e) + (mu_s + e) * c if math.isfinite(top) else None
-            S = np.asarray(law.source_excess(ex, gap), float)
-            dS = np.asarray(law.dsource_excess(ex, gap), float)
+            f = self.shape(y, size)
+            S, dS = law_source(material, f, self.deficit(y, size), e)
             return Form(mesh, A2, -S, 1.0, left, NATURAL), -dS * f
 
         def layer(e: float) -> float:

@@ -42,9 +42,9 @@ from ..numerics.pencil import (
     two_orders,
 )
 from ..numerics.roots import wkb_cut
-from ..numerics.sem import DIRICHLET, NATURAL, Form, Mesh, graded_into
+from ..numerics.sem import DIRICHLET, NATURAL, Form, Mesh, geometric_edges, graded_into
 from ..numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1, mp_root
-from .base import Configuration, Outer, Route, Solve, Walls, eigen_route
+from .base import Configuration, Outer, Route, Solve, Walls, eigen_route, law_source
 
 CUT_DECAY = 40.0
 ELEMENTS = 3
@@ -217,10 +217,7 @@ class SemiInfinite(Configuration):
 
         def parts(u: np.ndarray, e: float):
             f, c = self.field_u(u)
-            ex = e * f - mu_s * c  # mu - mu_s
-            gap = (top - e) + (mu_s + e) * c if math.isfinite(top) else None  # mu_max - mu
-            w = self.growth_weight(u, size, material)
-            return f, w, np.asarray(law.source_excess(ex, gap), float), np.asarray(law.dsource_excess(ex, gap), float)
+            return (f, self.growth_weight(u, size, material), *law_source(material, f, c, e))
 
         def make(mesh: Mesh, e: float) -> tuple[Form, np.ndarray]:
             u = mesh.element_nodes()
@@ -285,9 +282,7 @@ class SemiInfinite(Configuration):
         small = np.argsort(sizes)[:3]
         U = 1.05 * max(self.cut(float(sizes[k]), material, guess[k]) for k in small)
         d = min(self.airy_length(float(np.max(sizes)), material), U / 4)
-        k = max(int(math.ceil(math.log(U / d) / math.log(4.0))), 1)
-        edges = np.concatenate([[0.0], np.geomspace(d, U, k + 1)])
-        edges = Mesh(edges, 1).subdivided(U / GROWTH_ELEMENTS).edges
+        edges = Mesh(geometric_edges(d, U), 1).subdivided(U / GROWTH_ELEMENTS).edges
         if edges.size - 1 > MANY_ELEMENTS:
             return out
 

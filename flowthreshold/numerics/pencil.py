@@ -9,12 +9,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ConvergenceError
 from . import errormodel as em
 from .sem import (
+    SETTLE_ULPS,
     Eigen,
     Form,
     FormFamily,
     Mesh,
+    inverse_iteration,
     lowest_bracketed,
     lowest_continued,
     lowest_inverse,
@@ -114,11 +117,6 @@ def family_row_within(make: Callable[[Mesh], tuple[Form, np.ndarray]], edges: np
     return RowValues(value, error, scale, unknowns)
 
 
-SETTLE_ULPS = 16.0
-"""Inverse iteration stops when the Wielandt estimate changes by less than this many
-eps of the quotient's terms."""
-
-
 def _sweep(fam: FormFamily, ts: np.ndarray, near: np.ndarray | None, scale: float | None = None,
            maxit: int = 40, geometric: bool = False):
     """Lowest eigenpairs of the members at ascending ``ts`` (see :func:`family_row`):
@@ -132,12 +130,11 @@ def _sweep(fam: FormFamily, ts: np.ndarray, near: np.ndarray | None, scale: floa
     M = fam.mass
     x = None
     for j in range(n):
-        solve = None
         # the size of the quotient's terms here: the first point's, scaled with sigma on decades
         here = scale if not (geometric and j >= 1 and scale is not None) else scale * est[j - 1] / est[0]
         if near is not None:
             below[j] = near[j] - max(1e-6 * abs(near[j]), 1e-9 * (here or abs(near[j])))
-        elif j >= 1 and geometric and j >= 2 and est[j - 1] > 0 and est[j - 2] > 0:
+        elif geometric and j >= 2 and est[j - 1] > 0 and est[j - 2] > 0:
             k = math.log(est[j - 1] / est[j - 2]) / math.log(ts[j - 1] / ts[j - 2])
             pred = est[j - 1] * (ts[j] / ts[j - 1]) ** k
             below[j] = pred - 0.25 * abs(pred - est[j - 1]) - 1e-6 * abs(pred)
@@ -145,26 +142,14 @@ def _sweep(fam: FormFamily, ts: np.ndarray, near: np.ndarray | None, scale: floa
             step = abs(est[j - 1] - est[j - 2]) if j >= 2 else 0.0
             pred = 2 * est[j - 1] - est[j - 2] if j >= 2 else est[j - 1]
             below[j] = min(pred, est[j - 1]) - max(2.0 * step, 1e-3 * (here or abs(est[j - 1])))
+        got = None
         if x is not None and here is not None and np.isfinite(below[j]):
             solve = fam.factor(float(ts[j]), float(below[j]))
-        done = False
-        if solve is not None:
-            prev = math.inf
-            y = x
-            settle = SETTLE_ULPS * em.EPS * here
-            for _ in range(maxit):
-                mx = M * y
-                z = solve(mx)
-                my = float(mx @ z)
-                if not my > 0:  # also NaN
-                    break
-                e = below[j] + float(mx @ y) / my
-                y = z * (1.0 / math.sqrt(my))  # bounded: M-norm about (sigma - shift)^-1/2
-                if abs(e - prev) <= settle:
-                    est[j], x, done = e, y, True
-                    break
-                prev = e
-        if not done:  # the first point, or a failed factor: an eigensolve
+            if solve is not None:
+                got = inverse_iteration(solve, M, x, float(below[j]), SETTLE_ULPS * em.EPS * here, maxit)
+        if got is not None:
+            est[j], x = got
+        else:  # the first point, or a failed factor: an eigensolve
             member = fam.member(float(ts[j]))
             eig = lowest_standard(member) if near is None else lowest_near(member, float(near[j]))
             est[j], x, below[j] = eig.value, eig.vector[member.free], -np.inf
@@ -223,8 +208,6 @@ def coarse_root(make: MakeAt, mesh: Mesh, e: float, top: float, top_margin: floa
     its bracket [0, top); ConvergenceError when it heads within ``top_margin`` of
     ``top`` (no root there, or one this mesh cannot resolve) or does not settle.
     Returns (root, the eigenpair there)."""
-    from ..errors import ConvergenceError
-
     lo, hi = 0.0, top
     near = None
     for _ in range(60):
@@ -255,8 +238,6 @@ def marginal_root(make: MakeAt, mesh: Mesh, fine: int, e_c: float, near: Eigen, 
     degree ``fine``; error SAFETY * (|fine - coarse root| + the last step + truncation
     (relative to the terms' size) + rounding, over the slope).  ConvergenceError when
     the fine mode is not resolved (Legendre tails above 1e-8)."""
-    from ..errors import ConvergenceError
-
     m = mesh.with_order(fine)
     f1, s1, _ = _sigma_at(make, m, e_c, None, near)
     e_f = e_c - f1.value / s1

@@ -64,15 +64,14 @@ def _legendre(N: int, x: np.ndarray) -> np.ndarray:
 
 
 @cache
-def _band_index(N: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _band_index(N: int) -> tuple[np.ndarray, np.ndarray]:
     """For an element of degree N: the band row d and the local column i of every
-    sub-diagonal entry (i + d, i), d = 1..N (as flat arrays), and its (row, column) in
-    the element block."""
-    d, i = np.concatenate([np.full(N + 1 - k, k) for k in range(1, N + 1)]), \
-        np.concatenate([np.arange(N + 1 - k) for k in range(1, N + 1)])
+    sub-diagonal entry (i + d, i) of the element block, d = 1..N (flat arrays)."""
+    d = np.concatenate([np.full(N + 1 - k, k) for k in range(1, N + 1)])
+    i = np.concatenate([np.arange(N + 1 - k) for k in range(1, N + 1)])
     for a in (d, i):
         a.setflags(write=False)
-    return d, i, i + d, i
+    return d, i
 
 
 @lru_cache(maxsize=64)
@@ -220,6 +219,15 @@ class Mesh:
         return Mesh(np.sort(np.concatenate([self.edges, mids])), self.order)
 
 
+def geometric_edges(first: float, last: float, ratio: float = 4.0) -> np.ndarray:
+    """[0, first, ..., last] with elements growing geometrically by at most ``ratio``
+    (just [0, last] when ``first`` is not below ``last``)."""
+    if not first < last:
+        return np.array([0.0, last])
+    k = int(math.ceil(math.log(last / first) / math.log(ratio)))
+    return np.concatenate([[0.0], np.geomspace(first, last, k + 1)])
+
+
 def graded_into(edges: np.ndarray, width: float, ratio: float = 4.0) -> np.ndarray:
     """``edges`` with elements added towards the first edge, shrinking by ``ratio``,
     until the first is at most ``width`` long (a layer at the left end)."""
@@ -319,10 +327,10 @@ class Form:
         if K is None:
             n, N = self.mesh.size, self.mesh.order
             K = np.zeros((N + 1, n))
-            rows, cols, low, high = _band_index(N)
-            K[rows[None, :], (self.idx[:, cols]).reshape(self.mesh.elements, -1)] = self.Ke[:, low, high]
-            i = np.arange(N + 1)
-            K[0] = np.bincount(self.idx.ravel(), weights=self.Ke[:, i, i].ravel(), minlength=n)
+            d, i = _band_index(N)
+            K[d[None, :], self.idx[:, i]] = self.Ke[:, i + d, i]
+            j = np.arange(N + 1)
+            K[0] = np.bincount(self.idx.ravel(), weights=self.Ke[:, j, j].ravel(), minlength=n)
             self._Kb = K
         return K
 
@@ -420,16 +428,11 @@ class FormFamily:
     def factor(self, t: float, shift: float):
         """r -> (a - t b - shift m)^-1 r (banded Cholesky), or None when that matrix is
         not positive definite (``shift`` is not below the member's lowest eigenvalue)."""
-        from scipy.linalg import lapack
-
         if self.ab0 is None:
             return _factor(self.member(t), shift)
         ab = self.ab0.copy()
         ab[0] -= t * self.bfree + shift * self.mass
-        cb, info = lapack.dpbtrf(ab, lower=1)
-        if info != 0:
-            return None
-        return lambda r: lapack.dpbtrs(cb, r, lower=1)[0]
+        return _banded_solver(ab)
 
     def quotients(self, t: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Rayleigh quotients and the sizes of their terms of the members at ``t`` for
@@ -715,6 +718,17 @@ def lowest_near(form: Form, mu0: float, start: np.ndarray | None = None, steps: 
     return Eigen(value, scale, _normalise(g), (), form.unknowns)
 
 
+def _banded_solver(ab: np.ndarray):
+    """r -> A^-1 r from the LAPACK banded Cholesky factor of A (lower banded storage
+    ``ab``), or None when A is not positive definite."""
+    from scipy.linalg import lapack
+
+    cb, info = lapack.dpbtrf(ab, lower=1)
+    if info != 0:
+        return None
+    return lambda r: lapack.dpbtrs(cb, r, lower=1)[0]
+
+
 def _factor(form: Form, shift: float):
     """A solver r -> (a - shift m)^-1 r from its Cholesky factor (LAPACK banded,
     bandwidth the degree, or dense for a single element), or None when the factor
@@ -726,10 +740,33 @@ def _factor(form: Form, shift: float):
         if info != 0:
             return None
         return lambda r: lapack.dpotrs(c, r, lower=1)[0]
-    cb, info = lapack.dpbtrf(form.banded(shift), lower=1)
-    if info != 0:
-        return None
-    return lambda r: lapack.dpbtrs(cb, r, lower=1)[0]
+    return _banded_solver(form.banded(shift))
+
+
+SETTLE_ULPS = 16.0
+"""Inverse iteration stops when the Wielandt estimate changes by less than this many
+eps of the quotient's terms."""
+
+
+def inverse_iteration(solve, M: np.ndarray, x: np.ndarray, below: float, settle: float,
+                      maxit: int = 40) -> tuple[float, np.ndarray] | None:
+    """x <- (a - below m)^-1 m x (``solve``, ``M`` the diagonal weight) until the
+    Wielandt estimate below + (x.Mx)/(x.My) of the lowest eigenvalue changes by at
+    most ``settle``: (that estimate, the last vector), or None when it does not settle
+    in ``maxit`` steps or a step is not finite."""
+    prev = math.inf
+    for _ in range(maxit):
+        mx = M * x
+        y = solve(mx)
+        my = float(mx @ y)
+        if not 0.0 < my < math.inf:  # also NaN
+            return None
+        est = below + float(mx @ x) / my
+        x = y * (1.0 / math.sqrt(my))  # bounded: M-norm about (sigma - shift)^-1/2
+        if abs(est - prev) <= settle:
+            return est, x
+        prev = est
+    return None
 
 
 def lowest_continued(form: Form, below: float, start: np.ndarray, maxit: int = 40,
@@ -737,39 +774,28 @@ def lowest_continued(form: Form, below: float, start: np.ndarray, maxit: int = 4
     """The lowest eigenpair by inverse iteration from a neighbouring problem's
     vector ``start`` (free unknowns) with the shift ``below``, a value under the
     lowest eigenvalue (the Cholesky factor exists only then: if it does not, None).
-    The iteration stops when the Wielandt estimate below + (x.Mx)/(x.My) of the
-    eigenvalue settles to 16 eps of ``scale`` (the size of the quotient's terms;
+    The iteration (:func:`inverse_iteration`) stops when the Wielandt estimate
+    settles to SETTLE_ULPS eps of ``scale`` (the size of the quotient's terms;
     default: those of the start vector's quotient), and the eigenvalue returned is
     the final vector's Rayleigh quotient; None if it does not settle in ``maxit``
     steps (the caller then uses :func:`lowest`)."""
-    M = form.mass()
     solve = _factor(form, below)
     if solve is None:
         return None
     x = np.array(start, float)
     if scale is None:
         scale = form.quotient(form.full(x))[1]
-    settle = 16 * EPS * scale
-    prev = math.inf
-    for _ in range(maxit):
-        mx = M * x
-        y = solve(mx)
-        my = float(mx @ y)
-        if not (np.all(np.isfinite(y)) and my > 0):
-            return None
-        est = below + float(mx @ x) / my
-        x = y / np.max(np.abs(y))
-        if abs(est - prev) <= settle:
-            g = form.full(x)
-            value, sc = form.quotient(g)
-            if not value >= below:
-                return None
-            return Eigen(value, sc, _normalise(g), (), form.unknowns)
-        prev = est
-    return None
+    got = inverse_iteration(solve, form.mass(), x, below, SETTLE_ULPS * EPS * scale, maxit)
+    if got is None:
+        return None
+    g = form.full(got[1])
+    value, sc = form.quotient(g)
+    if not value >= below:
+        return None
+    return Eigen(value, sc, _normalise(g), (), form.unknowns)
 
 
-def lowest_bracketed(form: Form, bisections: int = 80) -> Eigen:
+def lowest_bracketed(form: Form) -> Eigen:
     """The lowest eigenpair without an eigensolver, for an eigenvalue of any sign:
     the Cholesky oracle (a factor of a - s m exists only for s below the lowest
     eigenvalue) bisects between a lower bound (:func:`_lower_bound`) and the Rayleigh
@@ -784,14 +810,8 @@ def lowest_bracketed(form: Form, bisections: int = 80) -> Eigen:
     if _factor(form, lo) is None or not hi > lo:
         return lowest_standard(form)
     floor = 1e-3 * scale
-    for _ in range(bisections):
-        if hi - lo <= 0.02 * max(abs(hi), floor):
-            break
-        mid = 0.5 * (lo + hi)
-        if _factor(form, mid) is None:
-            hi = mid
-        else:
-            lo = mid
+    lo, _, hi = _bisect_shift(lambda s: _factor(form, s), lo, None, hi,
+                              lambda lo, hi: hi - lo <= 0.02 * max(abs(hi), floor))
     eig = lowest_continued(form, lo, np.ones(form.unknowns), maxit=60, scale=scale)
     if eig is None or _factor(form, eig.value - 1e-6 * max(abs(eig.value), floor)) is None:
         return lowest_standard(form)
