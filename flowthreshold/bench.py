@@ -264,7 +264,34 @@ def run_bench(names=None, sizes=BENCH_SIZES, timeout: float = 30.0, loci: bool =
             work.extend(_work(name, timeout * 10))
             if progress:
                 progress(len(jobs) + j + 1, total)
+        work.extend(_cold())
     return Bench(tuple(rows), tuple(timings), machine(), tuple(work))
+
+
+COLD_COMMANDS = (("import flowthreshold",), ("threshold", "annular", "--size", "26"),
+                 ("locus", "annular", "--A", "0.9", "--quiet"))
+"""Timed each in a new process: start-up, imports, the work and the output (piped)."""
+
+
+def _cold(repeats: int = 3) -> list[WorkTiming]:
+    """The wall time of each :data:`COLD_COMMANDS` in a new interpreter (median of
+    ``repeats``; the first run is a warm-up of the file cache)."""
+    import subprocess
+    import sys
+    import time
+
+    out = []
+    for cmd in COLD_COMMANDS:
+        argv = [sys.executable, "-c", cmd[0]] if cmd[0].startswith("import ") else [sys.executable, "-m",
+                                                                                     "flowthreshold", *cmd]
+        times = []
+        for _ in range(repeats + 1):
+            t0 = time.perf_counter()
+            subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
+            times.append(time.perf_counter() - t0)
+        label = cmd[0] if cmd[0].startswith("import ") else "flowthreshold " + " ".join(cmd)
+        out.append(WorkTiming("cli", f"cold `{label}`", statistics.median(times[1:]), "new process, piped"))
+    return out
 
 
 def _work(name: str, timeout: float) -> list[WorkTiming]:
@@ -301,7 +328,7 @@ def _ms(sec: float) -> str:
 
 def tables(bench: Bench) -> list:
     """The report's rich tables: every row, the summary per method, the loci."""
-    from rich.table import Table
+    from .report import Table
 
     t = Table(title="error against run time (relative error of mu_wall - mu_s; median warm time per threshold)")
     for col in ("configuration", "size", "method", "rel. error", "time", "status"):

@@ -174,13 +174,13 @@ class _Progress:
 
 
 def _print_table(table) -> None:
-    """A rich table on stdout: the terminal's width there, its natural width when piped."""
-    from rich.console import Console
-
+    """A report table on stdout: rich on a terminal, aligned plain text when piped."""
     if sys.stdout.isatty():
-        Console().print(table)
+        from rich.console import Console
+
+        Console().print(table.rich())
     else:
-        Console(width=10_000, soft_wrap=True).print(table, crop=False)
+        sys.stdout.write(table.plain())
 
 
 def _print_json(obj) -> None:

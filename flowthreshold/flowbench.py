@@ -184,7 +184,7 @@ def run_flow_bench(progress: Callable[[int, int], None] | None = None) -> FlowBe
 
 
 def table(bench: FlowBench):
-    from rich.table import Table
+    from .report import Table
 
     t = Table(title="steady flow: relative error of v against wall time (warm median)")
     for name in ("case", "method", "relative error", "time", "x flowthreshold", "status"):

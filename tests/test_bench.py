@@ -41,3 +41,12 @@ def test_bench_times_the_phase_grid_and_the_wide_and_big_loci():
                                       f"locus, {BIG_LOCUS[2]} sizes 1..100000"]
     assert "pencil" in work[0].note and all(w.seconds > 0 for w in work)
     assert "chebyshev interpolation" in work[2].note
+
+
+def test_bench_times_each_cold_command_in_a_new_process():
+    from flowthreshold.bench import COLD_COMMANDS, _cold
+
+    work = _cold(repeats=1)
+    assert [w.work for w in work] == ["cold `import flowthreshold`", "cold `flowthreshold threshold annular --size 26`",
+                                      "cold `flowthreshold locus annular --A 0.9 --quiet`"]
+    assert len(work) == len(COLD_COMMANDS) and all(w.seconds > 0 and w.configuration == "cli" for w in work)

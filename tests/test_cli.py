@@ -368,3 +368,29 @@ def test_the_command_line_pins_blas_to_one_thread_unless_told_otherwise():
     env["OPENBLAS_NUM_THREADS"] = "2"
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout
     assert out.split() == ["2", "1"]
+
+
+def test_a_one_locus_command_imports_nothing_it_does_not_use():
+    """The default locus path (issue 10, cold start): LAPACK without the scipy.linalg
+    package, no rich when piped, no scipy.optimize, no pydantic (typer >= 0.29)."""
+    import subprocess
+    import sys
+
+    code = ("import sys, io, contextlib\nfrom flowthreshold.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()) as out, contextlib.redirect_stderr(io.StringIO()):\n"
+            "    rc = main(['locus', 'annular', '--A', '0.9', '--quiet'])\n"
+            "heavy = ('scipy.linalg', 'scipy.optimize', 'scipy.special', 'rich', 'pydantic', 'mpmath', 'matplotlib')\n"
+            "print(rc, len(out.getvalue().splitlines()), *sorted(m for m in heavy if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out[0] == "0" and int(out[1]) == 203 and out[2:] == []  # title, header, rule, 200 rows
+
+
+def test_piped_tables_are_aligned_plain_text(capsys):
+    rc, out, _ = run(capsys, "locus", "annular", "--sizes", "26,1000")
+    lines = out.splitlines()
+    assert rc == 0 and lines[0].startswith("annular shear") and lines[1].split() == ["R/d", "mu_wall", "excess", "error",
+                                                                                       "status"]
+    assert set(lines[2]) == {"-", " "} and len(lines) == 5
+    end = len(lines[2]) - len("------  ")  # the right-justified error column ends where its rule does
+    assert all(line[end - 1] != " " and line[end] == " " for line in lines[1:])
+    assert [line.split()[0] for line in lines[3:]] == ["26", "1000"] and lines[4].split()[-1] == "ok"

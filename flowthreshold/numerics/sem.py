@@ -35,6 +35,7 @@ import numpy as np
 
 from ..errors import ConvergenceError
 from .errormodel import EPS
+from .lapack import lapack as _lapack
 
 DENSE_MAX = 160
 """Above this many unknowns the banded solver is used (dense eigh is O(n^3))."""
@@ -678,7 +679,7 @@ def lowest_standard(form: Form) -> Eigen:
     (LAPACK dsyevr, the lowest eigenvalue only) -- the fast path for meshes without
     strongly graded elements and with a positive weight at every free node; the
     eigenvalue is the vector's Rayleigh quotient, as always."""
-    from scipy.linalg import lapack
+    lapack = _lapack()
 
     M = form.mass()
     if not np.all(M > 0):
@@ -721,7 +722,7 @@ def lowest_near(form: Form, mu0: float, start: np.ndarray | None = None, steps: 
 def _banded_solver(ab: np.ndarray):
     """r -> A^-1 r from the LAPACK banded Cholesky factor of A (lower banded storage
     ``ab``), or None when A is not positive definite."""
-    from scipy.linalg import lapack
+    lapack = _lapack()
 
     cb, info = lapack.dpbtrf(ab, lower=1)
     if info != 0:
@@ -733,7 +734,7 @@ def _factor(form: Form, shift: float):
     """A solver r -> (a - shift m)^-1 r from its Cholesky factor (LAPACK banded,
     bandwidth the degree, or dense for a single element), or None when the factor
     does not exist (``shift`` is not below the lowest eigenvalue)."""
-    from scipy.linalg import lapack
+    lapack = _lapack()
 
     if form.mesh.elements < 2:
         c, info = lapack.dpotrf(form.dense(shift), lower=1)
@@ -826,7 +827,7 @@ def lowest_inverse(form: Form, upper: float, tol_bracket: float = 0.1, steps: in
     and inverse iteration from the lower end then contracts by
     (mu_1 - s)/(mu_2 - s) a step.  Falls back to :func:`lowest_standard` when the
     pencil is not positive definite."""
-    from scipy.linalg import lapack
+    lapack = _lapack()
 
     M = form.mass()
     single = form.mesh.elements < 2
