@@ -268,20 +268,24 @@ def run_bench(names=None, sizes=BENCH_SIZES, timeout: float = 30.0, loci: bool =
     return Bench(tuple(rows), tuple(timings), machine(), tuple(work))
 
 
-COLD_COMMANDS = (("import flowthreshold",), ("threshold", "annular", "--size", "26"),
-                 ("locus", "annular", "--A", "0.9", "--quiet"))
-"""Timed each in a new process: start-up, imports, the work and the output (piped)."""
+def _cold_commands() -> tuple[tuple[str, ...], ...]:
+    """Timed each in a new process: start-up, imports, the work and the output
+    (piped); the locus is issue 10's cold-start goal (annular shear, A = 0.9)."""
+    from .configurations.annular import CONFIGURATION as annular
+
+    return (("import flowthreshold",), ("threshold", annular.name, "--size", "26"),
+            ("locus", annular.name, "--A", "0.9", "--quiet"))
 
 
 def _cold(repeats: int = 3) -> list[WorkTiming]:
-    """The wall time of each :data:`COLD_COMMANDS` in a new interpreter (median of
+    """The wall time of each of :func:`_cold_commands` in a new interpreter (median of
     ``repeats``; the first run is a warm-up of the file cache)."""
     import subprocess
     import sys
     import time
 
     out = []
-    for cmd in COLD_COMMANDS:
+    for cmd in _cold_commands():
         argv = [sys.executable, "-c", cmd[0]] if cmd[0].startswith("import ") else [sys.executable, "-m",
                                                                                      "flowthreshold", *cmd]
         times = []

@@ -116,6 +116,9 @@ INTERPOLATE_MIN = 40
 when the configuration's first route asks for it (Route.interpolate)."""
 NODES = (17, 33, 65, 129)
 CHECKS = 4
+WIDE = 3.0
+"""Ranges wider than e^WIDE in size start at the second node count (every such locus
+measured needs it)."""
 
 
 def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, walls, method: str,
@@ -159,10 +162,18 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
                     cache[t] = sv
         return [node(float(t)) for t in ts]
 
+    def worth(n: int) -> bool:  # the nodes and checks cost less than the points themselves
+        return n + CHECKS <= grid.size // 2
+
+    counts = [n for n in NODES if (b - a <= WIDE or n > NODES[0]) and worth(n)]
     try:
-        for n in NODES:
+        while counts:
+            n = counts.pop(0)
             ts = chebfit.nodes(n, a, b)
-            sv = nodes(ts)
+            # the checks between the nodes (midpoints of CHECKS gaps), solved with them
+            mids = 0.5 * (ts[1:] + ts[:-1])
+            pick = mids[np.linspace(0, mids.size - 1, CHECKS).round().astype(int)]
+            sv = nodes(np.concatenate([ts, pick]))[:n]
             e = np.array([v.excess for v in sv])
             if not np.all(e > 0):
                 return None
@@ -170,10 +181,10 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
             node_rel = max(v.error / v.excess for v in sv)
             est = em.SAFETY * chebfit.tail(c) + chebfit.lebesgue(n) * node_rel + em.SAFETY * 8 * em.EPS
             if est > 0.5 * tol:
+                # skip the counts that the coefficients' decay says fall short
+                want = chebfit.needed(c, max(0.5 * tol - chebfit.lebesgue(4 * n) * node_rel, 0.05 * tol) / em.SAFETY)
+                counts = [m for m in counts if m >= min(want, NODES[-1])]
                 continue
-            # check between the nodes: the midpoints of CHECKS of the widest gaps
-            mids = 0.5 * (ts[1:] + ts[:-1])
-            pick = mids[np.linspace(0, mids.size - 1, CHECKS).round().astype(int)]
             worst = 0.0
             for t, direct in zip(pick, nodes(pick), strict=True):
                 interp = math.exp(float(chebfit.evaluate(c, np.array([t]), a, b)[0]) + power * t)
@@ -182,7 +193,7 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
                 continue
             break
         else:
-            return None
+            return None  # no count left that is worth solving
     except (ConvergenceError, NoThresholdError, ArithmeticError):  # a node without a threshold: per point
         return None
     t_all = np.log(grid)

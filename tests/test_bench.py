@@ -44,9 +44,9 @@ def test_bench_times_the_phase_grid_and_the_wide_and_big_loci():
 
 
 def test_bench_times_each_cold_command_in_a_new_process():
-    from flowthreshold.bench import COLD_COMMANDS, _cold
+    from flowthreshold.bench import _cold, _cold_commands
 
     work = _cold(repeats=1)
     assert [w.work for w in work] == ["cold `import flowthreshold`", "cold `flowthreshold threshold annular --size 26`",
                                       "cold `flowthreshold locus annular --A 0.9 --quiet`"]
-    assert len(work) == len(COLD_COMMANDS) and all(w.seconds > 0 and w.configuration == "cli" for w in work)
+    assert len(work) == len(_cold_commands()) and all(w.seconds > 0 and w.configuration == "cli" for w in work)

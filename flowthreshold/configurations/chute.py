@@ -106,6 +106,32 @@ class Chute(Configuration):
                                float(g[flips[0] + 1]), rtol=4 * em.EPS)
         return Solve(e, self._error(np.array([e]), np.array([width]), s, mu_s, neu)[0], "closed", None)
 
+    def _first_roots(self, sizes: np.ndarray, material: Material, walls: Walls) -> np.ndarray:
+        """The root ``closed`` finds, at many sizes at once: the same scan of e (one
+        point count for all, so every ratio is <= _RATIO), the first sign change with
+        every value before it finite, refined by one vectorised Illinois iteration;
+        NaN where a size has no such sign change."""
+        W = np.asarray(sizes, float)
+        s, mu_s, neu = W / material.A, material.mu_s, walls.bc == "neumann"
+        e_as = np.asarray(self.asymptotic(W, material, walls))  # type: ignore[arg-type]  # elementwise
+        lo = 1e-3 * np.minimum(e_as, mu_s)
+        hi = np.maximum(1e3 * e_as, 10.0 * (mu_s + (math.pi * material.A / W) ** 2))
+        m = int(np.max(np.log(hi / lo)) / math.log(_RATIO)) + 2
+        grid = lo[:, None] * (hi / lo)[:, None] ** np.linspace(0.0, 1.0, m)[None, :]
+        g, _ = _G(grid, s[:, None], mu_s, neu)
+        fin = np.isfinite(g)
+        flip = fin[:, :-1] & fin[:, 1:] & (np.signbit(g[:, :-1]) != np.signbit(g[:, 1:])) & (g[:, :-1] != 0)
+        k = np.argmax(flip, axis=1)
+        rows = np.arange(W.size)
+        ok = flip[rows, k] & (np.cumsum(~fin, axis=1)[rows, k + 1] == 0)
+        out = np.full(W.size, np.nan)
+        i = np.nonzero(ok)[0]
+        if i.size:
+            si, ki = s[i], k[i]
+            out[i] = roots.illinois_many(lambda x, j: _G(x, si[j], mu_s, neu)[0], grid[i, ki], grid[i, ki + 1],
+                                         g[i, ki], g[i, ki + 1])
+        return out
+
     @staticmethod
     def _error(e, width, s, mu_s, neu):
         h = 1e-6 * e
@@ -131,9 +157,8 @@ class Chute(Configuration):
         anchors = list(np.geomspace(lo, hi, max(2, int(np.log(hi / lo) / np.log(1.8)) + 2)))
         found: dict[float, float] = {}
         while True:
-            for a in anchors:
-                if a not in found:
-                    found[a] = self.closed(a, material, walls, 0.0).excess
+            new = [a for a in anchors if a not in found]
+            found.update(zip(new, self._first_roots(np.array(new), material, walls).tolist(), strict=True))
             ea = np.array([found[a] for a in anchors])
             wide = np.nonzero(ea[:-1] / ea[1:] >= 1.6)[0]
             if wide.size == 0 or len(anchors) > 4 * W.size:

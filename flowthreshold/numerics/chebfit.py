@@ -4,6 +4,8 @@ Theory and Approximation Practice, ch. 3, 8)."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -43,6 +45,18 @@ def tail(c: np.ndarray, k: int = 3) -> float:
     interpolant is of that order (it is the error estimate's truncation part,
     checked against direct solves between the nodes by the caller)."""
     return float(np.sum(np.abs(c[-k:])))
+
+
+def needed(c: np.ndarray, target: float) -> float:
+    """How many coefficients it takes for :func:`tail` to reach ``target``, by
+    extrapolating the geometric decay of the last half of ``c`` (a forecast, used
+    only to choose the next node count; inf when they do not fall)."""
+    k = np.arange(c.size // 2, c.size)
+    y = np.log(np.abs(c[k]) + np.finfo(float).tiny)
+    slope = float(np.polyfit(k, y, 1)[0])
+    if not slope < 0:
+        return math.inf
+    return float(c.size + max(0.0, (math.log(target) - math.log(tail(c))) / slope))
 
 
 def lebesgue(n: int) -> float:

@@ -1,0 +1,78 @@
+"""Loci by Chebyshev interpolation in log(size) (loci._interpolated) against the
+reference tables: a 200-point (and a 10,000-point) locus over each table's size
+range, with the table's sizes among its points, meets the tolerance and the
+margin at every reference size, whatever route the locus took."""
+
+from collections import defaultdict
+
+import numpy as np
+import pytest
+from conftest import EXTREME, THRESHOLDS, Check, material_of, walls_of
+
+import flowthreshold as ft
+from flowthreshold.numerics import chebfit
+
+LOCUS_CONFIGS = ("annular", "shear-gravity", "chute", "incline")
+
+
+def _groups(rows):
+    out = defaultdict(list)
+    for r in rows:
+        if r["configuration"] in LOCUS_CONFIGS:
+            out[(r["configuration"], r["bc"], r["mu_s"], r["A"], r.get("mu_2", ""))].append(r)
+    return out
+
+
+GROUPS = {**{("table",) + k: v for k, v in _groups(THRESHOLDS).items() if len(v) >= 5},
+          **{("extreme",) + k: v for k, v in _groups(EXTREME).items()}}
+
+
+def _check(rows, points, check):
+    sizes = np.array([float(r["size"]) for r in rows])
+    grid = np.unique(np.concatenate([np.geomspace(sizes.min(), sizes.max(), points), sizes]))
+    bc, surface = walls_of(rows[0])
+    L = ft.locus(rows[0]["configuration"], grid, material_of(rows[0]), bc=bc, surface=surface)
+    at = {float(s): k for k, s in enumerate(L.sizes)}
+    for r in rows:
+        k = at[float(r["size"])]
+        check(f"{r['configuration']} {r['bc']} mu_s={r['mu_s']} A={r['A']} size={r['size']} ({L.route})",
+              float(L.excess[k]), float(L.error_estimates[k]), float(r["excess"]))
+    return L.route
+
+
+@pytest.mark.parametrize("key", sorted(k for k in GROUPS if k[0] == "table"), ids="-".join)
+def test_a_200_point_locus_meets_the_table(key):
+    check = Check(1e-12)
+    route = _check(GROUPS[key], 200, check)
+    check.done()
+    if key[1] in ("annular", "shear-gravity"):
+        assert "chebyshev interpolation" in route  # the test exercises the interpolation
+
+
+def test_extreme_ranges_200_points():
+    check = Check(1e-12)
+    routes = [_check(rows, 200, check) for key, rows in sorted(GROUPS.items()) if key[0] == "extreme"]
+    check.done()
+    assert sum("chebyshev" in r for r in routes) >= 10
+
+
+@pytest.mark.parametrize("config", ["annular", "shear-gravity", "chute"])
+def test_a_10000_point_locus_meets_the_table(config):
+    check = Check(1e-12)
+    for bc in ("neumann", "dirichlet"):
+        route = _check(GROUPS[("table", config, bc, "0.272", "0.9", "")], 10_000, check)
+        assert "chebyshev interpolation" in route
+    check.done()
+
+
+def test_the_coefficient_forecast_of_a_geometric_decay():
+    """1/(2 - x) has Chebyshev coefficients 2 rho^k / sqrt(3), rho = 2 - sqrt(3):
+    the forecast from 17 of them is the count that reaches the target."""
+    x = -np.cos(np.pi * np.arange(17) / 16)
+    c = chebfit.coefficients(1.0 / (2.0 - x[::1]))
+    rho = 2.0 - np.sqrt(3.0)
+    want = chebfit.needed(c, 1e-14)
+    # the tail of the last 3 of n coefficients is ~ (2/sqrt 3) rho^(n-3) (1 + rho + rho^2)
+    exact = 3 + np.log(1e-14 / ((2 / np.sqrt(3)) * (1 + rho + rho ** 2))) / np.log(rho)
+    assert abs(want - exact) < 1.0
+    assert chebfit.needed(np.ones(9), 1e-14) == np.inf
