@@ -99,6 +99,10 @@ def test_the_row_cut_is_where_the_wkb_exponent_reaches_its_target(config):
                     return P * math.sqrt(max(a * math.exp(u) - mw, 0.0) * math.exp(u))
             assert U > ut
             assert quad(k, ut, U, limit=200)[0] == pytest.approx(CUT_DECAY, rel=1e-9)
+    # sizes, a and mu_w broadcast together (the size family's cuts in one call)
+    sizes, a, mw = np.array([0.5, 5.0, 200.0, 1e5]), np.array([0.272, 0.001, 0.2, 0.27]), np.array([0.3, 0.5, 0.21, 0.5])
+    one = [float(cfg.cut_from(float(s), DISKS, float(x), float(m))) for s, x, m in zip(sizes, a, mw, strict=True)]
+    assert np.allclose(cfg.cut_from(sizes, DISKS, a, mw), one, rtol=1e-12, atol=0)
 
 
 def test_a_weakly_bound_point_is_left_to_the_generic_solver_and_says_so():

@@ -101,10 +101,10 @@ class SemiInfinite(Configuration):
         """u where the WKB decay exponent of the marginal mode at excess ``e`` reaches CUT_DECAY."""
         return float(np.max(self.cut_from(size, material, material.mu_s, material.mu_s + e)))
 
-    def cut_from(self, size: float, material: Material, a, mu_w) -> np.ndarray:
+    def cut_from(self, size: float | np.ndarray, material: Material, a, mu_w) -> np.ndarray:
         """u where the WKB decay exponent (from the turning point) of a mode of the ODE
         with mu_s replaced by ``a`` (a growth rate lambda shifts mu_s to mu_s + lambda)
-        reaches CUT_DECAY, for every (a, mu_w) given (arrays)."""
+        reaches CUT_DECAY, for every (size, a, mu_w) given (arrays, broadcast)."""
         raise NotImplementedError
 
     def edges(self, size: float, material: Material, U: float) -> np.ndarray:
@@ -278,9 +278,9 @@ class SemiInfinite(Configuration):
             return out
         A = material.A
         left = NATURAL if walls.bc == "neumann" else DIRICHLET
-        guess = [(1.3 + 2.0 * A / s) * self.asymptotic(s, material, walls) for s in sizes.tolist()]
+        guess = (1.3 + 2.0 * A / sizes) * self.asymptotic(sizes, material, walls)  # type: ignore[arg-type]
         small = np.argsort(sizes)[:3]
-        U = 1.05 * max(self.cut(float(sizes[k]), material, guess[k]) for k in small)
+        U = 1.05 * float(np.max(self.cut_from(sizes[small], material, material.mu_s, material.mu_s + guess[small])))
         d = min(self.airy_length(float(np.max(sizes)), material), U / 4)
         edges = Mesh(geometric_edges(d, U), 1).subdivided(U / GROWTH_ELEMENTS).edges
         if edges.size - 1 > MANY_ELEMENTS:
@@ -292,14 +292,17 @@ class SemiInfinite(Configuration):
 
         tau = (sizes / A) ** 2
         try:
+            first = int(np.argmin(tau))
             row = family_row(make, Mesh(edges, ORDERS[0]), *ORDERS, tau, truncation=math.exp(-2 * CUT_DECAY),
-                             geometric=True)
+                             geometric=True, first_upper=float(guess[first] * tau[first]))
         except ConvergenceError:
             return out
         e, err = row.value / tau, row.error / tau
-        for j, s in enumerate(sizes.tolist()):
-            if np.isfinite(e[j]) and e[j] > 0 and self.cut(s, material, float(e[j])) <= U:
-                out[j] = Solve(float(e[j]), float(err[j]), "spectral", row.unknowns)
+        ok = np.isfinite(e) & (e > 0)
+        cut = np.full(sizes.size, np.inf)
+        cut[ok] = self.cut_from(sizes[ok], material, material.mu_s, material.mu_s + e[ok])
+        for j in np.nonzero(ok & (cut <= U))[0]:
+            out[j] = Solve(float(e[j]), float(err[j]), "spectral", row.unknowns)
         return out
 
     def mpmath(self, size: float, material: Material, walls: Walls, rtol: float, dps: int = _MP_DIGITS) -> Solve:

@@ -59,7 +59,8 @@ class RowValues:
 
 
 def family_row(make: Callable[[Mesh], tuple[Form, np.ndarray]], mesh: Mesh, coarse: int, fine: int,
-               t: np.ndarray, truncation: float = 0.0, geometric: bool = False) -> RowValues:
+               t: np.ndarray, truncation: float = 0.0, geometric: bool = False,
+               first_upper: float | None = None) -> RowValues:
     """The lowest eigenvalue sigma_j of a(g, g) - t_j b(g, g) = sigma m(g, g) for every
     t_j, at degrees ``coarse`` and ``fine`` on one mesh (the fine value; error
     SAFETY * (|difference| + truncation * scale + rounding)).  ``make(mesh)`` gives the
@@ -71,13 +72,16 @@ def family_row(make: Callable[[Mesh], tuple[Form, np.ndarray]], mesh: Mesh, coar
     factor that exists proves the iteration converges to the lowest pair), until
     the Wielandt estimate settles; the fine degree is shifted just below the coarse
     value.  A symmetric eigensolve takes over where a factor fails.  The values
-    returned are the vectors' Rayleigh quotients, summed for the whole row at once."""
+    returned are the vectors' Rayleigh quotients, summed for the whole row at once.
+    ``first_upper``: a value above the lowest eigenvalue at the smallest t of a
+    positive definite family (the first coarse pair is then bracketed by Cholesky
+    factors, :func:`~.sem.lowest_inverse`, instead of an eigensolve)."""
     t = np.asarray(t, float)
     order = np.argsort(t)
     ts = t[order]
     fc = FormFamily(*make(mesh.with_order(coarse)))
     ff = FormFamily(*make(mesh.with_order(fine)))
-    est_c, xc, below_c, scale = _sweep(fc, ts, None, geometric=geometric)
+    est_c, xc, below_c, scale = _sweep(fc, ts, None, geometric=geometric, first_upper=first_upper)
     est_f, xf, below_f, _ = _sweep(ff, ts, est_c, scale, geometric=geometric)
     vc, _ = fc.quotients(ts, xc)
     vf, sf = ff.quotients(ts, xf)
@@ -118,7 +122,7 @@ def family_row_within(make: Callable[[Mesh], tuple[Form, np.ndarray]], edges: np
 
 
 def _sweep(fam: FormFamily, ts: np.ndarray, near: np.ndarray | None, scale: float | None = None,
-           maxit: int = 40, geometric: bool = False):
+           maxit: int = 40, geometric: bool = False, first_upper: float | None = None):
     """Lowest eigenpairs of the members at ascending ``ts`` (see :func:`family_row`):
     (estimates, vectors, the shift each was iterated with, the terms' size).
     ``near``: close estimates from a coarser degree (the shift goes just below
@@ -151,7 +155,12 @@ def _sweep(fam: FormFamily, ts: np.ndarray, near: np.ndarray | None, scale: floa
             est[j], x = got
         else:  # the first point, or a failed factor: an eigensolve
             member = fam.member(float(ts[j]))
-            eig = lowest_standard(member) if near is None else lowest_near(member, float(near[j]))
+            if near is not None:
+                eig = lowest_near(member, float(near[j]))
+            elif j == 0 and first_upper is not None:
+                eig = lowest_inverse(member, first_upper)
+            else:
+                eig = lowest_standard(member)
             est[j], x, below[j] = eig.value, eig.vector[member.free], -np.inf
             scale = eig.scale if scale is None else scale
         X[j] = x
