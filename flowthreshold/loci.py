@@ -11,7 +11,7 @@ import numpy as np
 
 from . import checks, configurations
 from .configurations.base import METHODS, Configuration
-from .errors import FlowThresholdError, InputError
+from .errors import FlowThresholdError, InputError, NoThresholdError
 from .materials import DISKS, Material
 from .numerics import errormodel as em
 from .results import Locus, LocusArrays, LocusPoint, PhaseGrid, PlateauLocus
@@ -57,24 +57,33 @@ def locus(configuration: str | Configuration, sizes: Sequence[float] | np.ndarra
                                                           np.array([b.error for b in batch]), batch[0].method,
                                                           batch[0].resolution), "vectorised", progress)
     route_name = "vectorised" if any(b is not None for b in batch) else "per-point"
-    points = []
-    for i, s in enumerate(grid):
-        s = float(s)
+    points: list[LocusPoint | None] = [None] * grid.size
+    # largest size first where a smaller system is more stable: below a size proven to
+    # have no threshold (growth rate negative up to mu_max) there is none either
+    inherit = cfg.stabler_when_smaller(walls)
+    never: float | None = None  # the largest size proven so, and the proof's words
+    why = ""
+    for done, i in enumerate(np.argsort(-grid, kind="stable").tolist() if inherit else range(grid.size)):
+        s = float(grid[i])
         sv = batch[i]
         r = None if sv is None else result(cfg, s, material, walls, sv)
-        if r is None:
+        if r is None and never is not None and s < never:
+            points[i] = LocusPoint(s, None, f"no threshold: none at {cfg.size_symbol}/d = {never:g} ({why}), and "
+                                   "a smaller system is more stable at every mu_wall")
+        elif r is None:
             try:
                 r = result(cfg, s, material, walls, solve(cfg, s, material, walls, method, tol))
             except FlowThresholdError as exc:
                 if isinstance(exc, InputError):
                     raise
-                points.append(LocusPoint(s, None, _reason(exc)))
-                r = None
+                points[i] = LocusPoint(s, None, _reason(exc))
+                if inherit and never is None and isinstance(exc, NoThresholdError) and exc.reason == "never":
+                    never, why = s, _reason(exc)
         if r is not None:
-            points.append(LocusPoint(s, r))
+            points[i] = LocusPoint(s, r)
         if progress is not None:
-            progress(i + 1, grid.size)
-    return Locus(cfg, walls, material, tuple(points), route_name)
+            progress(done + 1, grid.size)
+    return Locus(cfg, walls, material, tuple(p for p in points if p is not None), route_name)
 
 
 def _at_once(cfg: Configuration, walls, material: Material, arrays: LocusArrays, route: str,

@@ -388,10 +388,48 @@ def test_jop_law_without_a_threshold_is_left_to_the_generic_solver():
 
 def test_a_jop_locus_with_no_threshold_at_small_sizes_keeps_every_point():
     """Dirichlet chute, glass beads: no threshold below W ~ 9.5 d.  The interpolation
-    cannot span that, so the locus is made point by point, each small width with its
-    reason, the others with their thresholds."""
+    cannot span that, so the locus is made size by size (the route's continued
+    solves), each small width with its reason, the others with their thresholds."""
     L = ft.locus("chute", np.geomspace(4.0, 400.0, 40), ft.GLASS_BEADS, bc="dirichlet")
-    assert L.route == "per-point"
+    assert L.route == "vectorised"
     bad = [p for p in L.points if p.result is None]
     assert bad and all("no threshold" in p.status for p in bad) and 9.0 < max(p.size for p in bad) < 10.0
     assert all(p.result.method == "spectral" for p in L.points if p.result is not None and p.size > 10)
+
+
+def test_below_a_size_without_a_threshold_there_is_none():
+    """The locus proves 'no threshold' once, at the largest such size, and gives the
+    smaller sizes that verdict from the scaling argument (Configuration.
+    stabler_when_smaller); here the generic solver proves it again at three of them."""
+    L = ft.locus("shear-gravity", np.geomspace(1.0, 40.0, 30), ft.GLASS_BEADS, bc="dirichlet")
+    bad = [p for p in L.points if p.result is None]
+    proved = max(p.size for p in bad)
+    inherited = [p for p in bad if p.size < proved]
+    assert 3.0 < proved < 4.0 and len(inherited) == len(bad) - 1
+    assert all(f"none at l/d = {proved:g}" in p.status for p in inherited)
+    for p in inherited[:: max(1, len(inherited) // 3)][:3]:
+        with pytest.raises(NoThresholdError):
+            ft.threshold("shear-gravity", p.size, ft.GLASS_BEADS, bc="dirichlet")
+    assert all(p.result.excess > 0 for p in L.points if p.size > proved)
+
+
+@pytest.mark.parametrize("config", ["shear-gravity", "annular", "chute", "incline", "planar-shear"])
+@pytest.mark.parametrize("material", [ft.DISKS, ft.GLASS_BEADS], ids=["disks", "glass-beads"])
+def test_a_smaller_system_is_more_stable_at_every_mu_wall(config, material):
+    """What stabler_when_smaller claims, computed: at fixed mu_wall the growth rate
+    rises with the size (Dirichlet walls, where the size matters most)."""
+    P = ft.phase(config, [0.40, 0.45, 0.55, 0.62], [2.0, 4.0, 8.0, 16.0, 64.0], material, bc="dirichlet")
+    lam = np.asarray(P.growth_rate)
+    assert np.all(np.isfinite(lam)) and np.all(np.diff(lam, axis=0) > 0)
+
+
+@pytest.mark.parametrize("config", ["shear-gravity", "annular", "chute"])
+def test_a_jop_locus_from_continued_solves_agrees_with_the_generic_solver(config):
+    """A glass-bead locus: its nodes solved in a row, each Newton started from the
+    roots before it (configurations.base.continued), interpolated in log(size);
+    against the generic solver at sizes between the nodes."""
+    L = ft.locus(config, np.geomspace(1.0, 200.0, 200), ft.GLASS_BEADS)
+    assert "chebyshev interpolation" in L.route
+    for k in (7, 61, 130, 199):
+        g = ft.threshold(config, float(L.sizes[k]), ft.GLASS_BEADS, method="eigen", rtol=1e-11)
+        assert abs(L.excess[k] - g.excess) <= L.error_estimates[k] / 3 + g.error_estimate

@@ -143,6 +143,15 @@ class Configuration:
         """True when the threshold is mu_s at every size (a uniform field with Neumann everywhere)."""
         return False
 
+    def stabler_when_smaller(self, walls: Walls) -> bool:
+        """True when, at every mu_wall, a smaller system is more stable: the field is a
+        function of x/size and no wall sits at a fixed distance (no outer wall), so in
+        x/size the Rayleigh quotient is A^2 |g'|^2 / size^2 - S(mu) g^2 over a fixed
+        weight, and only its first term changes, growing as the size shrinks.  The
+        threshold then rises as the size falls, and a size with no threshold below
+        mu_max has none at any smaller size."""
+        return walls.outer is None
+
     def routes(self, material: Material, walls: Walls) -> tuple[Route, ...]:
         """The routes ``auto`` tries, in order, for this material and these walls."""
         raise NotImplementedError
@@ -310,3 +319,35 @@ def eigen_solve(cfg: Configuration, size: float, material: Material, walls: Wall
 def eigen_route(cfg: Configuration) -> Route:
     return Route("eigen", lambda size, material, walls, rtol: eigen_solve(cfg, size, material, walls, rtol),
                  interpolate=True)
+
+
+def continued(solve: Callable[..., Solve]) -> Callable[[np.ndarray, Material, Walls], list]:
+    """A ``many`` for a Newton route: ``solve(size, material, walls, rtol, start=e0)``
+    at ascending sizes, each started from the excess extrapolated in log-log from the
+    two sizes before it (Newton then takes ~3 steps instead of ~8).  The start only
+    speeds the solve: each size is solved, bracketed and estimated as on its own.
+    None where the route fails (left to the route chain)."""
+    from ..errors import ConvergenceError
+
+    def many(sizes: np.ndarray, material: Material, walls: Walls) -> list:
+        sizes = np.asarray(sizes, float)
+        out: list = [None] * sizes.size
+        done: list[tuple[float, float]] = []  # (log size, log excess) of the last solves
+        for k in np.argsort(sizes).tolist():
+            t = math.log(float(sizes[k]))
+            start = None
+            if len(done) >= 2 and done[-1][0] > done[-2][0]:
+                (t0, y0), (t1, y1) = done[-2], done[-1]
+                start = math.exp(y1 + (y1 - y0) / (t1 - t0) * (t - t1))
+            elif done:
+                start = math.exp(done[-1][1])
+            try:
+                sv = solve(float(sizes[k]), material, walls, 0.0, start=start)
+            except ConvergenceError:
+                continue
+            out[k] = sv
+            if sv.excess > 0:
+                done.append((t, math.log(sv.excess)))
+        return out
+
+    return many

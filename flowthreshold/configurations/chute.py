@@ -34,7 +34,7 @@ from ..numerics import roots
 from ..numerics.pencil import LAW_ORDERS, LAW_TOP, coarse_root, family_row_within, marginal_root
 from ..numerics.sem import DIRICHLET, NATURAL, Form, Mesh, geometric_edges, graded_into
 from ..numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1, mp_root
-from .base import Configuration, Route, Solve, Walls, eigen_route, law_source
+from .base import Configuration, Route, Solve, Walls, continued, eigen_route, law_source
 
 _RATIO = 1.3
 _MP_DIGITS = 30
@@ -209,7 +209,8 @@ class Chute(Configuration):
         ell = (material.A ** 2 * half / max(mu_w, material.mu_s)) ** (1.0 / 3.0)
         return Mesh(geometric_edges(ell, half), 1).subdivided(half / 4).edges
 
-    def spectral_law(self, size: float, material: Material, walls: Walls, rtol: float) -> Solve:
+    def spectral_law(self, size: float, material: Material, walls: Walls, rtol: float,
+                     start: float | None = None) -> Solve:
         """Any law (the Jop law): the excess at which -(A^2 g')' - S(mu_w (1 - 2y/W)) g =
         sigma g has sigma = 0, by Newton's method with the Hellmann-Feynman slope
         (numerics.pencil.coarse_root, marginal_root), on a mesh graded from the wall
@@ -218,17 +219,28 @@ class Chute(Configuration):
         top = law.mu_max - mu_s
         left = NATURAL if walls.bc == "neumann" else DIRICHLET
 
+        forms: dict[int, tuple] = {}  # per mesh: the form at the first e and the field
+
         def make(mesh: Mesh, e: float) -> tuple[Form, np.ndarray]:
-            y = mesh.element_nodes()
-            f = self.shape(y, size)
-            S, dS = law_source(material, f, self.deficit(y, size), e)
-            return Form(mesh, A2, -S, 1.0, left, NATURAL), -dS * f
+            if id(mesh) not in forms:
+                y = mesh.element_nodes()
+                f, c = self.shape(y, size), self.deficit(y, size)
+                S, dS = law_source(material, f, c, e)
+                frm = Form(mesh, A2, -S, 1.0, left, NATURAL)
+                forms[id(mesh)] = (mesh, frm, f, c)
+                return frm, -dS * f
+            _, frm, f, c = forms[id(mesh)]
+            S, dS = law_source(material, f, c, e)
+            return frm.with_potential(-S), -dS * f
 
         def layer(e: float) -> float:
             return (top - e) / (2.0 * (mu_s + e) / size) if math.isfinite(top) else math.inf
 
-        e = self.asymptotic(size, material, walls)
-        e = min(law.excess_for_source(e), 0.5 * top) if math.isfinite(top) else e
+        if start is not None and 0.0 < start < top:
+            e = start
+        else:
+            e = self.asymptotic(size, material, walls)
+            e = min(law.excess_for_source(e), 0.5 * top) if math.isfinite(top) else e
         root = None
         try:
             for _ in range(6):  # the wall grading for the root found
@@ -275,7 +287,8 @@ class Chute(Configuration):
 
     def routes(self, material: Material, walls: Walls) -> tuple[Route, ...]:
         if not material.law.affine:
-            return (Route("spectral", self.spectral_law, interpolate=True), eigen_route(self))
+            return (Route("spectral", self.spectral_law, continued(self.spectral_law), interpolate=True),
+                    eigen_route(self))
         return (Route("closed", self.closed, self.closed_many, interpolate=True), Route("mpmath", self.mpmath),
                 eigen_route(self))
 

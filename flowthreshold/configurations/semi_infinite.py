@@ -44,7 +44,7 @@ from ..numerics.pencil import (
 from ..numerics.roots import wkb_cut
 from ..numerics.sem import DIRICHLET, NATURAL, Form, Mesh, geometric_edges, graded_into
 from ..numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1, mp_root
-from .base import Configuration, Outer, Route, Solve, Walls, eigen_route, law_source
+from .base import Configuration, Outer, Route, Solve, Walls, continued, eigen_route, law_source
 
 CUT_DECAY = 40.0
 ELEMENTS = 3
@@ -198,7 +198,8 @@ class SemiInfinite(Configuration):
                 return np.where(good, lam, np.nan), np.where(good, row.error, np.nan), row.unknowns
         return None
 
-    def spectral_law(self, size: float, material: Material, walls: Walls, rtol: float) -> Solve:
+    def spectral_law(self, size: float, material: Material, walls: Walls, rtol: float,
+                     start: float | None = None) -> Solve:
         """Any law (the Jop law: S not affine in mu): the threshold is the excess e at
         which the growth-rate pencil in u, -(p g')' - w S(mu_w f) g = sigma w g, has
         sigma = 0.  Newton's method on the coarse degree (d sigma/d e by
@@ -219,11 +220,20 @@ class SemiInfinite(Configuration):
             f, c = self.field_u(u)
             return (f, self.growth_weight(u, size, material), *law_source(material, f, c, e))
 
+        forms: dict[int, tuple] = {}  # per mesh: the form at the first e and what does not depend on e
+
         def make(mesh: Mesh, e: float) -> tuple[Form, np.ndarray]:
-            u = mesh.element_nodes()
-            f, w, S, dS = parts(u, e)
-            p = self.coefficients(u, size, material)[0]
-            return Form(mesh, p, -w * S, w, left, DIRICHLET), -w * dS * f
+            if id(mesh) not in forms:
+                u = mesh.element_nodes()
+                f, c = self.field_u(u)
+                w = self.growth_weight(u, size, material)
+                S, dS = law_source(material, f, c, e)
+                frm = Form(mesh, self.coefficients(u, size, material)[0], -w * S, w, left, DIRICHLET)
+                forms[id(mesh)] = (mesh, frm, f, c, w)
+                return frm, -w * dS * f
+            _, frm, f, c, w = forms[id(mesh)]
+            S, dS = law_source(material, f, c, e)
+            return frm.with_potential(-w * S), -w * dS * f
 
         def cut(e: float) -> float:
             def kappa(u):
@@ -243,7 +253,10 @@ class SemiInfinite(Configuration):
             return (top - e) / dgap
 
         linear = self.asymptotic(size, material, walls)
-        e = min(law.excess_for_source(linear), 0.5 * top) if math.isfinite(top) else linear
+        if start is not None and 0.0 < start < top:
+            e = start
+        else:
+            e = min(law.excess_for_source(linear), 0.5 * top) if math.isfinite(top) else linear
         U = 1.05 * cut(e)
         root = None
         try:
@@ -323,7 +336,8 @@ class SemiInfinite(Configuration):
         if walls.outer is not None:
             return (eigen_route(self),)
         if not material.law.affine:
-            return (Route("spectral", self.spectral_law, interpolate=True), eigen_route(self))
+            return (Route("spectral", self.spectral_law, continued(self.spectral_law), interpolate=True),
+                    eigen_route(self))
         return (Route("spectral", self.spectral, self.spectral_many, interpolate=True), Route("mpmath", self.mpmath),
                 eigen_route(self))
 
