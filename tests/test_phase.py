@@ -156,9 +156,12 @@ def test_family_row_is_the_lowest_eigenvalue_of_each_member():
         assert row.error[k] < 1e-10
 
 
+@pytest.mark.parametrize("near_zero", [None, 0.1, 1e-6])
 @pytest.mark.parametrize("shift", [-5.0, 0.0, 3.0])
-def test_lowest_bracketed_finds_the_lowest_eigenvalue_of_any_sign(shift):
-    """Cholesky bisection + inverse iteration against a dense generalized eigensolve."""
+def test_lowest_bracketed_finds_the_lowest_eigenvalue_of_any_sign(shift, near_zero):
+    """Cholesky bisection + inverse iteration against a dense generalized eigensolve;
+    with a near_zero hint that is right (shift 0: the eigenvalue is near 0) or wrong
+    (below the eigenvalue by far, or above it) the answer is the same."""
     import scipy.linalg as sla
 
     from flowthreshold.numerics.sem import DIRICHLET, lowest_bracketed
@@ -167,5 +170,5 @@ def test_lowest_bracketed_finds_the_lowest_eigenvalue_of_any_sign(shift):
     x = m.element_nodes()
     frm = Form(m, 1.0 + 0.5 * x, shift + np.cos(3 * x), 1.0 + x, NATURAL, DIRICHLET)
     ref = sla.eigh(frm.dense(), np.diag(frm.mass()), eigvals_only=True)[0]
-    eig = lowest_bracketed(frm)
+    eig = lowest_bracketed(frm, near_zero=near_zero)
     assert eig.value == pytest.approx(ref, abs=1e-12 * eig.scale)

@@ -247,7 +247,7 @@ class Chute(Configuration):
                 graded_for = layer(e)
                 edges = graded_into(self._edges(size, material, mu_s + e), 0.5 * graded_for)
                 mesh = Mesh(edges, LAW_ORDERS[0])
-                e, root = coarse_root(make, mesh, e, top, LAW_TOP, root)
+                e, root = coarse_root(make, mesh, e, top, LAW_TOP, root, continued=start is not None and root is None)
                 if layer(e) >= 0.5 * graded_for:
                     break
             else:

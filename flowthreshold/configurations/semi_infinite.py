@@ -264,7 +264,7 @@ class SemiInfinite(Configuration):
                 edges = Mesh(self.edges(size, material, U), 1).subdivided(U / GROWTH_ELEMENTS).edges
                 mesh = Mesh(graded_into(edges, 0.5 * layer(e)), LAW_ORDERS[0])
                 graded_for = layer(e)
-                e, root = coarse_root(make, mesh, e, top, LAW_TOP, root)
+                e, root = coarse_root(make, mesh, e, top, LAW_TOP, root, continued=start is not None and root is None)
                 need = 1.05 * cut(e)
                 if need <= U and layer(e) >= 0.5 * graded_for:
                     break

@@ -190,10 +190,18 @@ MakeAt = Callable[[Mesh, float], tuple[Form, np.ndarray]]
 """(mesh, e) -> (the form whose lowest eigenvalue is sigma(e), d q/d e on the element nodes)."""
 
 
-def _sigma_at(make: MakeAt, mesh: Mesh, e: float, near: Eigen | None, root: Eigen | None):
+START_NEAR_ZERO = 0.1
+"""How close to 0, as a fraction of the quotient's terms, sigma is at a Newton start
+extrapolated from the roots of neighbouring sizes (base.continued): the first
+eigenpair is then tried by inverse iteration from that far below 0."""
+
+
+def _sigma_at(make: MakeAt, mesh: Mesh, e: float, near: Eigen | None, root: Eigen | None,
+              near_zero: float | None = None):
     """sigma(e), its slope d sigma/d e = int (dq/de) g^2 / int r g^2 (Hellmann-Feynman),
     and the form: continued from ``near`` (this mesh, a nearby e), shifted just below 0
-    when e is a root found on another mesh (``root``), else an eigensolve."""
+    when e is a root found on another mesh (``root``), else Cholesky-bracketed
+    (:func:`~.sem.lowest_bracketed`, tried first from ``near_zero`` below 0 if given)."""
     frm, dq = make(mesh, e)
     eig = None
     if near is not None:
@@ -205,22 +213,23 @@ def _sigma_at(make: MakeAt, mesh: Mesh, e: float, near: Eigen | None, root: Eige
     elif root is not None:
         eig = lowest_near(frm, 0.0, delta=max(1e-4 * root.scale, 4.0 * abs(root.value)))
     if eig is None:
-        eig = lowest_bracketed(frm)
+        eig = lowest_bracketed(frm, near_zero=near_zero)
     g2 = eig.vector[frm.idx] ** 2
     slope = float(np.sum(frm.wq * dq * g2) / np.sum(frm.wq * frm.r * g2))
     return eig, slope, frm
 
 
 def coarse_root(make: MakeAt, mesh: Mesh, e: float, top: float, top_margin: float,
-                root: Eigen | None = None) -> tuple[float, Eigen]:
+                root: Eigen | None = None, continued: bool = False) -> tuple[float, Eigen]:
     """Newton's method for sigma(e) = 0 on ``mesh`` (sigma decreasing in e), kept in
     its bracket [0, top); ConvergenceError when it heads within ``top_margin`` of
     ``top`` (no root there, or one this mesh cannot resolve) or does not settle.
-    Returns (root, the eigenpair there)."""
+    Returns (root, the eigenpair there).  ``continued``: e was extrapolated from the
+    roots of neighbouring sizes (so sigma(e) is near 0, START_NEAR_ZERO)."""
     lo, hi = 0.0, top
     near = None
     for _ in range(60):
-        eig, slope, _ = _sigma_at(make, mesh, e, near, root)
+        eig, slope, _ = _sigma_at(make, mesh, e, near, root, START_NEAR_ZERO if continued and near is None else None)
         if eig.value > 0:
             lo = e
         else:

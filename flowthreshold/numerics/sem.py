@@ -796,7 +796,7 @@ def lowest_continued(form: Form, below: float, start: np.ndarray, maxit: int = 4
     return Eigen(value, sc, _normalise(g), (), form.unknowns)
 
 
-def lowest_bracketed(form: Form) -> Eigen:
+def lowest_bracketed(form: Form, near_zero: float | None = None) -> Eigen:
     """The lowest eigenpair without an eigensolver, for an eigenvalue of any sign:
     the Cholesky oracle (a factor of a - s m exists only for s below the lowest
     eigenvalue) bisects between a lower bound (:func:`_lower_bound`) and the Rayleigh
@@ -805,12 +805,19 @@ def lowest_bracketed(form: Form) -> Eigen:
     settles (:func:`lowest_continued`; the contraction is then at most ~0.02 of the
     gap).  The result is certified: a factor just below it (1e-6 of its size) must
     exist, so it is within that of the lowest eigenvalue.  Otherwise, and when the
-    bound fails, :func:`lowest_standard`."""
-    lo, _ = _lower_bound(form)
+    bound fails, :func:`lowest_standard`.  ``near_zero``: the eigenvalue is expected
+    within this fraction of the quotient's terms from 0 (a Newton start close to its
+    root); inverse iteration from that far below 0 is tried first, without bisection
+    (the factor proves the shift below the lowest eigenvalue)."""
     hi, scale = form.quotient(form.full(np.ones(form.unknowns)))
+    floor = 1e-3 * scale
+    if near_zero is not None:
+        eig = lowest_continued(form, -near_zero * scale, np.ones(form.unknowns), maxit=60, scale=scale)
+        if eig is not None and _factor(form, eig.value - 1e-6 * max(abs(eig.value), floor)) is not None:
+            return eig
+    lo, _ = _lower_bound(form)
     if _factor(form, lo) is None or not hi > lo:
         return lowest_standard(form)
-    floor = 1e-3 * scale
     lo, _, hi = _bisect_shift(lambda s: _factor(form, s), lo, None, hi,
                               lambda lo, hi: hi - lo <= 0.02 * max(abs(hi), floor))
     eig = lowest_continued(form, lo, np.ones(form.unknowns), maxit=60, scale=scale)
