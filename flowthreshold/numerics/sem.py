@@ -350,26 +350,33 @@ class Form:
         stop = n - 1 if self.right.dirichlet else n
         return A[start:stop, start:stop].copy()
 
+    def _free_range(self) -> tuple[int, int]:
+        """The free nodes are start:stop (a Dirichlet end drops its end node)."""
+        return (1 if self.left.dirichlet else 0), self.mesh.size - (1 if self.right.dirichlet else 0)
+
+    def _stiffness_banded_free(self) -> np.ndarray:
+        """The stiffness on the free nodes in lower banded storage (cached): removing an
+        end node drops a leading/trailing column, and the entries that would point past
+        the last kept row are zero."""
+        K = getattr(self, "_Kbf", None)
+        if K is None:
+            start, stop = self._free_range()
+            K = self._stiffness_banded()[:, start:stop].copy()
+            m = K.shape[1]
+            for d in range(1, self.mesh.order + 1):
+                K[d, max(m - d, 0):] = 0.0
+            self._Kbf = K
+        return K
+
     def banded(self, shift: float = 0.0, weight_shift: np.ndarray | None = None) -> np.ndarray:
         """a - shift m in LAPACK lower banded storage (N + 1, n_free): ab[i - j, j] = A[i, j]."""
-        n = self.mesh.size
-        N = self.mesh.order
-        ab = self._stiffness_banded().copy()
-        diag = self.qd + self.bd - shift * self.rd
+        start, stop = self._free_range()
+        ab = self._stiffness_banded_free().copy()
+        diag = self.qd[start:stop] + self.bd[start:stop] - shift * self.rd[start:stop]
         if weight_shift is not None:
-            diag = diag + weight_shift
+            diag = diag + weight_shift[start:stop]
         ab[0] += diag
-        f = self.free
-        if f.size == n:
-            return ab
-        # removing an end node only drops a leading/trailing row and column
-        start = 1 if self.left.dirichlet else 0
-        stop = n - 1 if self.right.dirichlet else n
-        out = ab[:, start:stop].copy()
-        m = out.shape[1]
-        for d in range(1, N + 1):  # entries that point past the last kept row
-            out[d, max(m - d, 0):] = 0.0
-        return out
+        return ab
 
     def mass(self) -> np.ndarray:
         return self.rd[self.free]
