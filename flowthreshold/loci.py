@@ -143,7 +143,8 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
     from .numerics import chebfit
 
     routes = cfg.routes(material, walls)
-    if method != "auto" or not routes[0].interpolate or grid.size < INTERPOLATE_MIN or cfg.no_size_effect(walls):
+    if (method != "auto" or not routes[0].interpolate or grid.size < max(INTERPOLATE_MIN, routes[0].interpolate_from)
+            or cfg.no_size_effect(walls)):
         return None
     lo, hi = float(np.min(grid)), float(np.max(grid))
     if hi <= 1.01 * lo:

@@ -190,3 +190,19 @@ def test_phase_rows_of_a_uniform_layer_are_the_closed_form(config, kw):
                 r = growth_rate(cfg.problem(float(mw), float(s), mat, w), rtol=1e-12)
                 assert abs(P.growth_rate[i, j] - r.growth_rate) <= P.growth_rate_error[i, j] + r.error_estimate
                 assert P.resolution[i, j] == 0 and P.status[i][j] == "ok"
+
+
+@pytest.mark.parametrize("neumann", [True, False])
+def test_chute_characteristic_slope_is_the_derivative(neumann):
+    """The chute's Newton iteration and error estimate use d/de of eq. 3.19 in closed
+    form (Airy equation and Wronskian); against a central difference of the function."""
+    from flowthreshold.configurations.chute import _G, _G_slope
+
+    s = np.array([0.01, 1.2, 30.0, 4e3, 1e6])
+    e = np.array([0.25, 0.2, 0.03, 1e-3, 2e-5])
+    F, terms, dF = _G_slope(e, s, 0.272, neumann)
+    h = 1e-5 * e
+    fd = (_G(e + h, s, 0.272, neumann)[0] - _G(e - h, s, 0.272, neumann)[0]) / (2 * h)
+    assert np.allclose(F, _G(e, s, 0.272, neumann)[0], rtol=0, atol=0)
+    assert np.allclose(terms, _G(e, s, 0.272, neumann)[1], rtol=0, atol=0)
+    assert np.all(np.abs(dF / fd - 1) < 1e-7)

@@ -65,12 +65,15 @@ class Route:
     optionally ``many(sizes, material, walls) -> list[Solve | None]`` for a whole
     locus at once (None where the point is left to ``solve``), and whether a long
     locus should rather be interpolated between solves at Chebyshev nodes in
-    log(size) (``interpolate``: the route costs more than an interpolation)."""
+    log(size) (``interpolate``: the route costs more than an interpolation), from
+    how many points (``interpolate_from``: a vectorised form whose cost hardly grows
+    with the points is faster than 33-129 nodes below that)."""
 
     method: str
     solve: Callable[[float, Material, Walls, float], Solve]
     many: Callable[[np.ndarray, Material, Walls], list] | None = None
     interpolate: bool = False
+    interpolate_from: int = 0
 
 
 @dataclass(frozen=True)

@@ -59,6 +59,69 @@ def _G(e, s, mu_s: float, neumann: bool):
     return t1 - t2, np.abs(t1) + np.abs(t2)
 
 
+def _G_slope(e, s, mu_s: float, neumann: bool):
+    """_G (value, size of its terms) and its derivative in e: with c = (2 mu_w/s)^(2/3), s0 = mu_s/c, s1 = -e/c,
+    r0 = Ai'(s0)/Bi'(s0), Ai'' = x Ai, Bi'' = x Bi and the Wronskian 1/pi,
+    dr0/ds0 = s0/(pi Bi'(s0)^2), ds0/de = -(2/3) s0/mu_w, ds1/de = -(1 - (2/3) e/mu_w)/c."""
+    from scipy.special import airy, airye
+
+    e = np.asarray(e, float)
+    mu_w = mu_s + e
+    c = np.cbrt((2.0 * mu_w / s) ** 2)
+    s0 = mu_s / c
+    s1 = -e / c
+    expo = (4.0 / 3.0) * s0 * np.sqrt(s0)
+    small = expo < 700.0
+    with np.errstate(all="ignore"):
+        _, eaip0, _, ebip0 = airye(np.where(small, s0, 1.0))
+        damp = np.exp(-np.where(small, expo, 0.0))
+        r0 = np.where(small, (eaip0 / ebip0) * damp, 0.0)
+        dr0 = np.where(small, s0 * damp / (math.pi * ebip0 * ebip0), 0.0) * (-(2.0 / 3.0) * s0 / mu_w)
+    ai1, aip1, bi1, bip1 = airy(s1)
+    ds1 = -(1.0 - (2.0 / 3.0) * e / mu_w) / c
+    if neumann:
+        t1, t2, slope = r0 * bip1, aip1, dr0 * bip1 + (r0 * s1 * bi1 - s1 * ai1) * ds1
+    else:
+        t1, t2, slope = r0 * bi1, ai1, dr0 * bi1 + (r0 * bip1 - aip1) * ds1
+    return t1 - t2, np.abs(t1) + np.abs(t2), slope
+
+
+def _newton_many(e, lo, hi, flo, s, mu_s: float, neumann: bool, maxiter: int = 60):
+    """Newton's method on _G for every element at once, each kept in its bracket
+    [lo, hi] (flo = _G(lo); bisection when a step leaves it).  An element stops at a
+    step below 4 eps of the iterate, or at the rounding floor of _G: once steps are
+    below 1e-10 of it, when a step no longer halves, or when the bracket is within
+    16 eps.  Returns (roots, the last step or bracket, at least 4 eps of the root);
+    NaN where it does not stop."""
+    e, lo, hi = (np.array(v, float) for v in (e, lo, hi))
+    out, width = np.full(e.size, np.nan), np.full(e.size, np.nan)
+    prev = np.full(e.size, np.inf)
+    live = np.arange(e.size)
+    for _ in range(maxiter):
+        if live.size == 0:
+            break
+        x = e[live]
+        F, _, dF = _G_slope(x, s[live], mu_s, neumann)
+        same = np.signbit(F) == np.signbit(flo[live])
+        lo[live] = np.where(same, x, lo[live])
+        hi[live] = np.where(same, hi[live], x)
+        with np.errstate(all="ignore"):
+            step = np.abs(F / dF)
+            new = x - F / dF
+        inside = np.isfinite(new) & (new >= lo[live]) & (new <= hi[live])
+        floor = inside & (step <= 1e-10 * np.abs(x)) & (step > 0.5 * prev[live])
+        tight = hi[live] - lo[live] <= 16 * em.EPS * np.abs(x)  # the bracket itself at the rounding floor
+        done = (F == 0) | (inside & (step <= 4 * em.EPS * np.abs(x))) | floor | tight
+        new = np.where(F == 0, x, np.where(inside, new, 0.5 * (lo[live] + hi[live])))
+        step = np.where(F == 0, 0.0, np.where(tight & ~inside, hi[live] - lo[live], step))
+        e[live] = new
+        prev[live] = np.where(inside, step, np.inf)
+        out[live[done]] = new[done]
+        width[live[done]] = np.maximum(step[done], 4 * em.EPS * np.abs(new[done]))
+        live = live[~done]
+    return out, width
+
+
 class Chute(Configuration):
     name = "chute"
     title = "vertical chute"
@@ -106,11 +169,12 @@ class Chute(Configuration):
                                float(g[flips[0] + 1]), rtol=4 * em.EPS)
         return Solve(e, self._error(np.array([e]), np.array([width]), s, mu_s, neu)[0], "closed", None)
 
-    def _first_roots(self, sizes: np.ndarray, material: Material, walls: Walls) -> np.ndarray:
+    def _first_roots(self, sizes: np.ndarray, material: Material, walls: Walls) -> tuple[np.ndarray, np.ndarray]:
         """The root ``closed`` finds, at many sizes at once: the same scan of e (one
         point count for all, so every ratio is <= _RATIO), the first sign change with
-        every value before it finite, refined by one vectorised Illinois iteration;
-        NaN where a size has no such sign change."""
+        every value before it finite, refined by Newton's method in that bracket (all
+        sizes at once): (roots, their widths), NaN where a size has no such sign
+        change."""
         W = np.asarray(sizes, float)
         s, mu_s, neu = W / material.A, material.mu_s, walls.bc == "neumann"
         e_as = np.asarray(self.asymptotic(W, material, walls))  # type: ignore[arg-type]  # elementwise
@@ -124,21 +188,19 @@ class Chute(Configuration):
         k = np.argmax(flip, axis=1)
         rows = np.arange(W.size)
         ok = flip[rows, k] & (np.cumsum(~fin, axis=1)[rows, k + 1] == 0)
-        out = np.full(W.size, np.nan)
+        out, width = np.full(W.size, np.nan), np.full(W.size, np.nan)
         i = np.nonzero(ok)[0]
         if i.size:
-            si, ki = s[i], k[i]
-            out[i] = roots.illinois_many(lambda x, j: _G(x, si[j], mu_s, neu)[0], grid[i, ki], grid[i, ki + 1],
-                                         g[i, ki], g[i, ki + 1])
-        return out
+            a, b = grid[i, k[i]], grid[i, k[i] + 1]
+            out[i], width[i] = _newton_many(np.sqrt(a * b), a, b, g[i, k[i]], s[i], mu_s, neu)
+        return out, width
 
     @staticmethod
     def _error(e, width, s, mu_s, neu):
-        h = 1e-6 * e
-        gp, _ = _G(e + h, s, mu_s, neu)
-        gm, _ = _G(e - h, s, mu_s, neu)
-        _, terms = _G(e, s, mu_s, neu)
-        slope = np.abs((gp - gm) / (2 * h))
+        """SAFETY x (the root's bracket + the rounding of the function's terms over
+        its slope + the formula's own rounding)."""
+        _, terms, slope = _G_slope(e, s, mu_s, neu)
+        slope = np.abs(slope)
         with np.errstate(all="ignore"):
             noise = em.FUNCTION_ULPS * em.EPS * terms / slope
         return em.SAFETY * (width + noise + em.FORMULA_ULPS * em.EPS * e)
@@ -147,19 +209,21 @@ class Chute(Configuration):
         """``closed`` for a whole locus, vectorised: the threshold falls with W, so
         the root at W lies between those of the neighbouring anchor widths, chosen
         so that they differ by less than 1.6x (below the >= 1.7x gap to the second
-        root); anchors by the scalar route, the rest by one vectorised Illinois
-        iteration.  None marks a point left to the scalar route."""
+        root); anchors by one vectorised scan, the rest by Newton's method from
+        the anchors' roots interpolated in log-log, kept in that bracket (every
+        point at once).  None marks a point left to the scalar route."""
         W = np.asarray(sizes, float)
         out: list = [None] * W.size
         if W.size < 8:
             return out
         lo, hi = float(W.min()), float(W.max())
         anchors = list(np.geomspace(lo, hi, max(2, int(np.log(hi / lo) / np.log(1.8)) + 2)))
-        found: dict[float, float] = {}
+        found: dict[float, tuple[float, float]] = {}
         while True:
             new = [a for a in anchors if a not in found]
-            found.update(zip(new, self._first_roots(np.array(new), material, walls).tolist(), strict=True))
-            ea = np.array([found[a] for a in anchors])
+            found.update(zip(new, zip(*(v.tolist() for v in self._first_roots(np.array(new), material, walls)),
+                                      strict=True), strict=True))
+            ea = np.array([found[a][0] for a in anchors])
             wide = np.nonzero(ea[:-1] / ea[1:] >= 1.6)[0]
             if wide.size == 0 or len(anchors) > 4 * W.size:
                 break
@@ -167,14 +231,17 @@ class Chute(Configuration):
                 anchors.insert(k + 1, float(np.sqrt(anchors[k] * anchors[k + 1])))
         A = np.array(anchors)
         k = np.clip(np.searchsorted(A, W, side="right") - 1, 0, A.size - 2)
-        a, b = ea[k + 1] * (1 - 1e-12), ea[k] * (1 + 1e-12)
+        pad = 1e-12 * ea + 2.0 * np.array([found[a][1] for a in anchors])  # each anchor root's own width
+        a, b = ea[k + 1] - pad[k + 1], ea[k] + pad[k]
         s, mu_s, neu = W / material.A, material.mu_s, walls.bc == "neumann"
-        fa, _ = _G(a, s, mu_s, neu)
-        fb, _ = _G(b, s, mu_s, neu)
+        fa, fb = np.split(_G(np.concatenate([a, b]), np.concatenate([s, s]), mu_s, neu)[0], 2)
         ok = np.isfinite(fa) & np.isfinite(fb) & (np.signbit(fa) != np.signbit(fb))
         idx = np.nonzero(ok)[0]
-        e = roots.illinois_many(lambda x, i: _G(x, s[idx][i], mu_s, neu)[0], a[idx], b[idx], fa[idx], fb[idx])
-        err = self._error(e, 4 * em.EPS * e, s[idx], mu_s, neu)
+        # Newton from the anchors' roots interpolated in log-log, inside the bracket
+        guess = np.exp(np.interp(np.log(W[idx]), np.log(A), np.log(ea)))
+        guess = np.clip(guess, a[idx], b[idx])
+        e, width = _newton_many(guess, a[idx], b[idx], fa[idx], s[idx], mu_s, neu)
+        err = self._error(e, width, s[idx], mu_s, neu)
         for j, i in enumerate(idx):
             if np.isfinite(err[j]) and e[j] > 0:
                 out[i] = Solve(float(e[j]), float(err[j]), "closed", None)
@@ -289,7 +356,9 @@ class Chute(Configuration):
         if not material.law.affine:
             return (Route("spectral", self.spectral_law, continued(self.spectral_law), interpolate=True),
                     eigen_route(self))
-        return (Route("closed", self.closed, self.closed_many, interpolate=True), Route("mpmath", self.mpmath),
+        # closed_many costs 6 ms at 200 widths and 15 ms at 1000 (33-129 nodes: 4-14 ms)
+        return (Route("closed", self.closed, self.closed_many, interpolate=True, interpolate_from=1000),
+                Route("mpmath", self.mpmath),
                 eigen_route(self))
 
     def methods(self) -> tuple[str, ...]:

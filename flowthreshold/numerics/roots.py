@@ -66,38 +66,6 @@ def brent(f: Callable[[float], float], a: float, b: float, fa: float | None = No
     raise ConvergenceError(f"Brent's method did not converge in {maxiter} iterations near {b:.16g}")
 
 
-def illinois_many(F: Callable[[np.ndarray, np.ndarray], np.ndarray], a, b, fa, fb,
-                  rtol: float = 4 * EPS, maxiter: int = 200) -> np.ndarray:
-    """Vectorised Illinois (modified regula falsi) on brackets [a_i, b_i] with
-    F(a), F(b) of opposite signs; ``F(x, idx)`` evaluates the functions with
-    indices ``idx`` at ``x``.  Stops per element at |b - a| <= rtol |c| or F(c) = 0."""
-    a, b, fa, fb = (np.array(v, float) for v in (a, b, fa, fb))
-    c = 0.5 * (a + b)
-    side = np.zeros(a.size)
-    active = np.ones(a.size, bool)
-    for _ in range(maxiter):
-        i = np.nonzero(active)[0]
-        if i.size == 0:
-            break
-        with np.errstate(all="ignore"):
-            ci = (a[i] * fb[i] - b[i] * fa[i]) / (fb[i] - fa[i])
-        lo, hi = np.minimum(a[i], b[i]), np.maximum(a[i], b[i])
-        ci = np.where((ci > lo) & (ci < hi), ci, 0.5 * (a[i] + b[i]))
-        fc = F(ci, i)
-        c[i] = ci
-        same_b = np.signbit(fc) == np.signbit(fb[i])
-        fa[i] = np.where(same_b & (side[i] == -1), fa[i] / 2, fa[i])
-        fb[i] = np.where(~same_b & (side[i] == 1), fb[i] / 2, fb[i])
-        b[i] = np.where(same_b, ci, b[i])
-        fb[i] = np.where(same_b, fc, fb[i])
-        a[i] = np.where(same_b, a[i], ci)
-        fa[i] = np.where(same_b, fa[i], fc)
-        side[i] = np.where(same_b, -1, 1)
-        done = (fc == 0) | (np.abs(b[i] - a[i]) <= rtol * np.abs(ci))
-        active[i[done]] = False
-    return c
-
-
 def sign_changes(values: np.ndarray) -> np.ndarray:
     """Indices k with values[k], values[k + 1] of opposite sign (finite values only)."""
     v = np.asarray(values, float)
