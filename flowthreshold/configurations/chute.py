@@ -42,21 +42,8 @@ _MP_DIGITS = 30
 
 def _G(e, s, mu_s: float, neumann: bool):
     """The characteristic function over Bi'(s0), and the size of its terms."""
-    from scipy.special import airy, airye
-
-    e = np.asarray(e, float)
-    mu_w = mu_s + e
-    c = np.cbrt((2.0 * mu_w / s) ** 2)
-    s0 = mu_s / c
-    s1 = -e / c
-    expo = (4.0 / 3.0) * s0 * np.sqrt(s0)
-    small = expo < 700.0  # beyond, Ai'(s0)/Bi'(s0) underflows to 0 (and airye itself may not be finite)
-    with np.errstate(all="ignore"):
-        _, eaip0, _, ebip0 = airye(np.where(small, s0, 1.0))
-        r0 = np.where(small, (eaip0 / ebip0) * np.exp(-np.where(small, expo, 0.0)), 0.0)
-    ai1, aip1, bi1, bip1 = airy(s1)
-    t1, t2 = (r0 * bip1, aip1) if neumann else (r0 * bi1, ai1)
-    return t1 - t2, np.abs(t1) + np.abs(t2)
+    value, terms, _ = _G_slope(e, s, mu_s, neumann)
+    return value, terms
 
 
 def _G_slope(e, s, mu_s: float, neumann: bool):
@@ -71,7 +58,7 @@ def _G_slope(e, s, mu_s: float, neumann: bool):
     s0 = mu_s / c
     s1 = -e / c
     expo = (4.0 / 3.0) * s0 * np.sqrt(s0)
-    small = expo < 700.0
+    small = expo < 700.0  # beyond, Ai'(s0)/Bi'(s0) underflows to 0 (and airye itself may not be finite)
     with np.errstate(all="ignore"):
         _, eaip0, _, ebip0 = airye(np.where(small, s0, 1.0))
         damp = np.exp(-np.where(small, expo, 0.0))
