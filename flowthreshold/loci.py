@@ -11,7 +11,7 @@ import numpy as np
 
 from . import checks, configurations
 from .configurations.base import METHODS, Configuration
-from .errors import FlowThresholdError, InputError, NoThresholdError
+from .errors import ConvergenceError, FlowThresholdError, InputError, NoThresholdError
 from .materials import DISKS, Material
 from .numerics import errormodel as em
 from .results import Locus, LocusArrays, LocusPoint, PhaseGrid, PlateauLocus
@@ -139,7 +139,6 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
     against direct solves at CHECKS points between nodes (the node count doubles
     while they disagree beyond the estimate).  None when it does not apply or fails:
     the per-point route takes over."""
-    from .errors import ConvergenceError, NoThresholdError
     from .numerics import chebfit
 
     routes = cfg.routes(material, walls)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import checks
-from ..errors import InputError
+from ..errors import ConvergenceError, InputError
 from ..materials import Material
 from ..stability.problem import StabilityProblem
 from ..stability.threshold import Family
@@ -330,7 +330,6 @@ def continued(solve: Callable[..., Solve]) -> Callable[[np.ndarray, Material, Wa
     two sizes before it (Newton then takes ~3 steps instead of ~8).  The start only
     speeds the solve: each size is solved, bracketed and estimated as on its own.
     None where the route fails (left to the route chain)."""
-    from ..errors import ConvergenceError
 
     def many(sizes: np.ndarray, material: Material, walls: Walls) -> list:
         sizes = np.asarray(sizes, float)
