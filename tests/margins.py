@@ -76,6 +76,22 @@ def growth_ratios():
     return out
 
 
+def locus_ratios(kind, points):
+    """Interpolated (or vectorised) loci over each table's range, at its sizes."""
+    from test_interpolation import GROUPS, _check
+
+    out = []
+
+    def collect(label, value, estimate, reference):
+        err = abs(value - reference)
+        out.append((err / estimate if estimate > 0 else (0.0 if err == 0 else math.inf), err / abs(reference)))
+
+    for key, rows in sorted(GROUPS.items()):
+        if key[0] == kind:
+            _check(rows, points, collect)
+    return out
+
+
 def report(label, pairs):
     """pairs: (actual / estimate, relative error) per point."""
     a = np.array(pairs)
@@ -96,6 +112,9 @@ def main():
     allv += list(report("extreme.csv, default route", ratios(EXTREME)))
     allv += list(report("generic.csv, growth rates", generic_ratios()))
     allv += list(report("growth.csv, phase-grid growth rates", growth_ratios()))
+    allv += list(report("thresholds.csv, 200-point loci", locus_ratios("table", 200)))
+    allv += list(report("thresholds.csv, 10,000-point loci", locus_ratios("table", 10_000)))
+    allv += list(report("extreme.csv, 200-point loci", locus_ratios("extreme", 200)))
     v_r, mu_r = flow_ratios()
     allv += list(report("flows.csv, v at mu_wall", v_r))
     allv += list(report("flows.csv, mu_wall - mu_s at v", mu_r))
