@@ -67,13 +67,45 @@ def test_pencil_rows_agree_with_the_generic_solver(config, bc, size):
     lam, err, n = own
     assert n > 0 and np.sum(np.isfinite(lam)) >= (2 if size < 3 else 6)
     ref = growth_rates([cfg.problem(float(m), size, DISKS, walls) for m in mus], 1e-11)
+    _agree(mus, lam, err, ref, DISKS.mu_s)
+
+
+def _agree(mus, lam, err, ref, mu_s):
+    """Every point the row route answered agrees with the generic solver within
+    estimate/3 + the generic estimate, and its estimate meets 1e-8."""
     for j, r in enumerate(ref):
         if not np.isfinite(lam[j]):
             continue
         assert not isinstance(r, Exception), (mus[j], r)
         d = abs(lam[j] - r.growth_rate)
         assert d <= err[j] / 3 + r.error_estimate, (mus[j], lam[j], r.growth_rate, err[j])
-        assert err[j] <= 1e-8 * max(abs(lam[j]), DISKS.mu_s)
+        assert err[j] <= 1e-8 * max(abs(lam[j]), mu_s)
+
+
+@pytest.mark.parametrize("config", ["annular", "shear-gravity", "chute"])
+@pytest.mark.parametrize("bc", ["neumann", "dirichlet"])
+@pytest.mark.parametrize("size", [1.0, 4.0, 60.0, 1e4])
+def test_jop_law_rows_agree_with_the_generic_solver(config, bc, size):
+    """Glass beads (the source not affine in mu): the row route continues the
+    eigenpair along mu_w with the potential formed afresh per point; against the
+    generic solver from below mu_s to within 1e-3 of mu_2 (whose pole sits just
+    beyond the wall there)."""
+    from flowthreshold import GLASS_BEADS
+
+    cfg = configurations.get(config)
+    walls = cfg.walls(bc, None, None, size)
+    mus = np.array([0.2, 0.3819, 0.4, 0.5, 0.6, 0.643])
+    own = cfg.growth_rates(mus, size, GLASS_BEADS, walls, 1e-8)
+    ref = growth_rates([cfg.problem(float(m), size, GLASS_BEADS, walls) for m in mus], 1e-11)
+    if own is None:  # only where every mode hugs the continuum edge S(0) (annulus, Dirichlet, R = 1)
+        s_far = GLASS_BEADS.law.source(0.0)
+        got = [r.growth_rate for r in ref if not isinstance(r, Exception)]
+        assert (config, bc, size) == ("annular", "dirichlet", 1.0) and len(got) >= 4
+        assert all(0 <= g - s_far < 1e-3 * abs(s_far) for g in got)
+        return
+    lam, err, n = own
+    assert n > 0 and np.sum(np.isfinite(lam)) >= 4
+    _agree(mus, lam, err, ref, GLASS_BEADS.mu_s)
 
 
 @pytest.mark.parametrize("config", ["annular", "shear-gravity"])
@@ -172,3 +204,14 @@ def test_lowest_bracketed_finds_the_lowest_eigenvalue_of_any_sign(shift, near_ze
     ref = sla.eigh(frm.dense(), np.diag(frm.mass()), eigvals_only=True)[0]
     eig = lowest_bracketed(frm, near_zero=near_zero)
     assert eig.value == pytest.approx(ref, abs=1e-12 * eig.scale)
+
+
+def test_wkb_cuts_of_many_rates_at_once():
+    """int_1^U sqrt(k (u - 1)) du = (2/3) sqrt(k) (U - 1)^(3/2) = 40, for k = 1, 4, 9."""
+    from flowthreshold.numerics.roots import wkb_cut, wkb_cuts
+
+    k = np.array([1.0, 4.0, 9.0])
+    U = wkb_cuts(lambda u: np.sqrt(k[:, None] * np.maximum(u[None, :] - 1.0, 0.0)), 40.0)
+    exact = 1.0 + (60.0 / np.sqrt(k)) ** (2.0 / 3.0)
+    assert np.all(np.abs(U - exact) < 5e-3 * exact)
+    assert wkb_cut(lambda u: np.sqrt(np.maximum(u - 1.0, 0.0)), 40.0) == U[0]

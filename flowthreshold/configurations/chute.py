@@ -31,7 +31,7 @@ from ..errors import ConvergenceError
 from ..materials import Material
 from ..numerics import errormodel as em
 from ..numerics import roots
-from ..numerics.pencil import LAW_ORDERS, LAW_TOP, coarse_root, family_row_within, marginal_root
+from ..numerics.pencil import LAW_ORDERS, LAW_TOP, coarse_root, family_row_within, law_row, marginal_root
 from ..numerics.sem import DIRICHLET, NATURAL, Form, Mesh, geometric_edges, graded_into
 from ..numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1, mp_root
 from .base import Configuration, Route, Solve, Walls, continued, eigen_route, law_source
@@ -240,9 +240,10 @@ class Chute(Configuration):
         -sigma of -(A^2 g')' + mu_s (2y/W) g - e (1 - 2y/W) g = sigma g, e = mu_w - mu_s,
         on one mesh for the row (graded from the wall layer, of Airy length
         (A^2 W/2 / mu_w)^(1/3) at the row's largest mu_w), at two degrees; NaN marks a
-        point whose estimate missed ``rtol`` (left to the generic solver)."""
+        point whose estimate missed ``rtol`` (left to the generic solver).  Any other
+        law: :meth:`_law_growth_rates`."""
         if not material.law.affine:
-            return None
+            return self._law_growth_rates(np.asarray(mu_walls, float), size, material, walls, rtol)
         mu_w = np.asarray(mu_walls, float)
         mu_s, A2 = material.mu_s, material.A ** 2
         left = NATURAL if walls.bc == "neumann" else DIRICHLET
@@ -255,6 +256,55 @@ class Chute(Configuration):
         if not np.any(np.isfinite(row.value)):
             return None
         return -row.value, row.error, row.unknowns
+
+    def _law_forms(self, size: float, material: Material, walls: Walls):
+        """(mesh, e) -> (the form of -(A^2 g')' - S(mu_w (1 - 2y/W)) g = sigma g, d q/d e)
+        for a law not affine in mu; per mesh the form at the first e is kept and the
+        later ones share its stiffness (Form.with_potential)."""
+        left = NATURAL if walls.bc == "neumann" else DIRICHLET
+        A2 = material.A ** 2
+        forms: dict[int, tuple] = {}
+
+        def make(mesh: Mesh, e: float) -> tuple[Form, np.ndarray]:
+            if id(mesh) not in forms:
+                y = mesh.element_nodes()
+                f, c = self.shape(y, size), self.deficit(y, size)
+                S, dS = law_source(material, f, c, e)
+                frm = Form(mesh, A2, -S, 1.0, left, NATURAL)
+                forms[id(mesh)] = (mesh, frm, f, c)
+                return frm, -dS * f
+            _, frm, f, c = forms[id(mesh)]
+            S, dS = law_source(material, f, c, e)
+            return frm.with_potential(-S), -dS * f
+
+        return make
+
+    def _law_growth_rates(self, mu_w: np.ndarray, size: float, material: Material, walls: Walls, rtol: float
+                          ) -> tuple[np.ndarray, np.ndarray, int] | None:
+        """A phase-grid row with a law not affine in mu (Jop): sigma of
+        -(A^2 g')' - S(mu_w (1 - 2y/W)) g = sigma g at each mu_w, on one mesh for the
+        row graded from the wall layer and into the law's layer of the row's largest
+        mu_w, continued along mu_w (numerics.pencil.law_row) at the degrees of the
+        threshold route; NaN marks a point left to the generic solver (its estimate
+        missed ``rtol``, or mu_w within LAW_TOP of mu_max or beyond)."""
+        law, mu_s = material.law, material.mu_s
+        top = law.mu_max - mu_s
+        e = mu_w - mu_s
+        live = (mu_w > 0) & (e < (1.0 - LAW_TOP) * top)
+        if not np.any(live):
+            return None
+
+        e_max = float(np.max(e[live]))
+        layer = (top - e_max) / (2.0 * (mu_s + e_max) / size) if math.isfinite(top) else math.inf
+        edges = graded_into(self._edges(size, material, mu_s + e_max), 0.5 * layer)
+        row = law_row(self._law_forms(size, material, walls), Mesh(edges, LAW_ORDERS[0]), LAW_ORDERS[1], e[live])
+        ok = np.isfinite(row.value) & (row.error <= rtol * np.maximum(np.abs(row.value), row.scale))
+        if not np.any(ok):
+            return None
+        lam, err = np.full(mu_w.size, np.nan), np.full(mu_w.size, np.nan)
+        idx = np.nonzero(live)[0][ok]
+        lam[idx], err[idx] = -row.value[ok], row.error[ok]
+        return lam, err, row.unknowns
 
     def _edges(self, size: float, material: Material, mu_w: float) -> np.ndarray:
         """Elements in y graded from the wall layer (Airy length (A^2 W/2 / mu_w)^(1/3),
@@ -269,23 +319,9 @@ class Chute(Configuration):
         sigma g has sigma = 0, by Newton's method with the Hellmann-Feynman slope
         (numerics.pencil.coarse_root, marginal_root), on a mesh graded from the wall
         layer and into the law's own layer where mu_max - mu doubles."""
-        law, mu_s, A2 = material.law, material.mu_s, material.A ** 2
+        law, mu_s = material.law, material.mu_s
         top = law.mu_max - mu_s
-        left = NATURAL if walls.bc == "neumann" else DIRICHLET
-
-        forms: dict[int, tuple] = {}  # per mesh: the form at the first e and the field
-
-        def make(mesh: Mesh, e: float) -> tuple[Form, np.ndarray]:
-            if id(mesh) not in forms:
-                y = mesh.element_nodes()
-                f, c = self.shape(y, size), self.deficit(y, size)
-                S, dS = law_source(material, f, c, e)
-                frm = Form(mesh, A2, -S, 1.0, left, NATURAL)
-                forms[id(mesh)] = (mesh, frm, f, c)
-                return frm, -dS * f
-            _, frm, f, c = forms[id(mesh)]
-            S, dS = law_source(material, f, c, e)
-            return frm.with_potential(-S), -dS * f
+        make = self._law_forms(size, material, walls)
 
         def layer(e: float) -> float:
             return (top - e) / (2.0 * (mu_s + e) / size) if math.isfinite(top) else math.inf

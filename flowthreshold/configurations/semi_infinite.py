@@ -38,10 +38,11 @@ from ..numerics.pencil import (
     coarse_root,
     family_row,
     family_row_within,
+    law_row,
     marginal_root,
     two_orders,
 )
-from ..numerics.roots import wkb_cut
+from ..numerics.roots import wkb_cut, wkb_cuts
 from ..numerics.sem import DIRICHLET, NATURAL, Form, Mesh, geometric_edges, graded_into
 from ..numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1, mp_root
 from .base import Configuration, Outer, Route, Solve, Walls, continued, eigen_route, law_source
@@ -144,8 +145,10 @@ class SemiInfinite(Configuration):
         point's own lambda); two degrees give each point's estimate.  NaN marks a
         point left to the generic solver (its estimate missed ``rtol``, or it is too
         weakly bound to cut)."""
-        if walls.outer is not None or not material.law.affine:
+        if walls.outer is not None:
             return None
+        if not material.law.affine:
+            return self._law_growth_rates(np.asarray(mu_walls, float), size, material, walls, rtol)
         mu_w = np.asarray(mu_walls, float)
         mu_s = material.mu_s
         left = NATURAL if walls.bc == "neumann" else DIRICHLET
@@ -198,6 +201,96 @@ class SemiInfinite(Configuration):
                 return np.where(good, lam, np.nan), np.where(good, row.error, np.nan), row.unknowns
         return None
 
+    def _law_growth_rates(self, mu_w: np.ndarray, size: float, material: Material, walls: Walls, rtol: float
+                          ) -> tuple[np.ndarray, np.ndarray, int] | None:
+        """A phase-grid row with a law not affine in mu (Jop): sigma = -lambda of
+        -(p g')' - w S(mu_w f) g = sigma w g in u at each mu_w, on one mesh for the row
+        (graded into the law's wall layer of the row's largest mu_w), continued along
+        mu_w (numerics.pencil.law_row) at the threshold route's degrees.  The cut is
+        where the WKB exponent of sqrt(w (lambda - S)/p) of every point's own lambda
+        reaches CUT_DECAY (moved out until it fits them all).  NaN marks a point left
+        to the generic solver: its estimate missed ``rtol``, mu_w is within LAW_TOP of
+        mu_max, or its mode is too weakly bound to cut (lambda - S(0) below
+        GROWTH_BINDING_MIN |S(0)|, S(0) the source far from the wall)."""
+        law, mu_s = material.law, material.mu_s
+        top = law.mu_max - mu_s
+        e = mu_w - mu_s
+        s_far = float(law_source(material, np.zeros(1), np.ones(1), 0.0)[0][0])  # S at mu = 0
+        live = (mu_w > 0) & (e < (1.0 - LAW_TOP) * top) & (s_far < 0)
+        if not np.any(live):
+            return None
+        idx = np.nonzero(live)[0]
+        ex = e[idx]
+
+        def cuts(lam: np.ndarray, x: np.ndarray) -> np.ndarray:
+            def kappa(u):
+                f, c = self.field_u(u)
+                w = self.growth_weight(u, size, material)
+                p = np.broadcast_to(np.asarray(self.coefficients(u, size, material)[0], float), u.shape)
+                S = law_source(material, f[None, :], c[None, :], x[:, None])[0]
+                return np.sqrt(np.maximum(w * (lam[:, None] - S) / p, 0.0))
+
+            return wkb_cuts(kappa, CUT_DECAY, 1.5 * self.cut(size, material, float(np.max(x))))
+
+        bound = GROWTH_BINDING_MIN * abs(s_far)
+        # lambda guessed below its value (the turning point, and so the cut, lies further out)
+        linear = self.asymptotic(size, material, walls)
+        S_wall = law_source(material, np.ones_like(ex), np.zeros_like(ex), ex)[0]  # type: ignore[arg-type]
+        lam = np.maximum(S_wall - 2.0 * (1.0 + material.A / size) * linear, s_far + 2.0 * bound)
+        graded_for = 0.5 * self._law_layer(size, material, float(np.max(ex)))
+        lam_all = lam.copy()
+        need = float(np.max(cuts(lam_all, ex)))
+        for _ in range(GROWTH_PASSES):
+            if not need <= GROWTH_CUT_MAX:
+                return None
+            U = 1.05 * need
+            edges = Mesh(self.edges(size, material, U), 1).subdivided(U / GROWTH_ELEMENTS).edges
+            mesh = Mesh(graded_into(edges, graded_for), LAW_ORDERS[0])
+            row = law_row(self._law_forms(size, material, walls), mesh, LAW_ORDERS[1], ex,
+                          truncation=math.exp(-2 * CUT_DECAY))
+            good = np.isfinite(row.value) & (-row.value - s_far > bound)
+            lam_all = np.where(good, -row.value, lam_all)
+            need = float(np.max(cuts(lam_all[good], ex[good]))) if np.any(good) else math.inf
+            if need <= U:
+                ok = good & (row.error <= rtol * np.maximum(np.abs(row.value), row.scale))
+                if not np.any(ok):
+                    return None
+                lam_out, err_out = np.full(mu_w.size, np.nan), np.full(mu_w.size, np.nan)
+                lam_out[idx[ok]], err_out[idx[ok]] = -row.value[ok], row.error[ok]
+                return lam_out, err_out, row.unknowns
+        return None
+
+    def _law_forms(self, size: float, material: Material, walls: Walls):
+        """(mesh, e) -> (the form of -(p g')' - w S(mu_w f) g = sigma w g, d q/d e) for a
+        law not affine in mu; per mesh the form at the first e is kept and the later
+        ones share its stiffness and weight (Form.with_potential)."""
+        left = NATURAL if walls.bc == "neumann" else DIRICHLET
+        forms: dict[int, tuple] = {}
+
+        def make(mesh: Mesh, e: float) -> tuple[Form, np.ndarray]:
+            if id(mesh) not in forms:
+                u = mesh.element_nodes()
+                f, c = self.field_u(u)
+                w = self.growth_weight(u, size, material)
+                S, dS = law_source(material, f, c, e)
+                frm = Form(mesh, self.coefficients(u, size, material)[0], -w * S, w, left, DIRICHLET)
+                forms[id(mesh)] = (mesh, frm, f, c, w)
+                return frm, -w * dS * f
+            _, frm, f, c, w = forms[id(mesh)]
+            S, dS = law_source(material, f, c, e)
+            return frm.with_potential(-w * S), -w * dS * f
+
+        return make
+
+    def _law_layer(self, size: float, material: Material, e: float) -> float:
+        """The width in u of the law's wall layer at excess e: where mu_max - mu doubles
+        (the Jop source's pole lies just beyond the wall as mu_w -> mu_max)."""
+        top = material.law.mu_max - material.mu_s
+        if not math.isfinite(top):
+            return math.inf
+        f, c = self.field_u(np.array([1e-3]))
+        return (top - e) / ((material.mu_s + e) * float(c[0]) / 1e-3)
+
     def spectral_law(self, size: float, material: Material, walls: Walls, rtol: float,
                      start: float | None = None) -> Solve:
         """Any law (the Jop law: S not affine in mu): the threshold is the excess e at
@@ -214,26 +307,12 @@ class SemiInfinite(Configuration):
         law = material.law
         mu_s = material.mu_s
         top = law.mu_max - mu_s  # the largest excess (mu_2 - mu_s)
-        left = NATURAL if walls.bc == "neumann" else DIRICHLET
 
         def parts(u: np.ndarray, e: float):
             f, c = self.field_u(u)
             return (f, self.growth_weight(u, size, material), *law_source(material, f, c, e))
 
-        forms: dict[int, tuple] = {}  # per mesh: the form at the first e and what does not depend on e
-
-        def make(mesh: Mesh, e: float) -> tuple[Form, np.ndarray]:
-            if id(mesh) not in forms:
-                u = mesh.element_nodes()
-                f, c = self.field_u(u)
-                w = self.growth_weight(u, size, material)
-                S, dS = law_source(material, f, c, e)
-                frm = Form(mesh, self.coefficients(u, size, material)[0], -w * S, w, left, DIRICHLET)
-                forms[id(mesh)] = (mesh, frm, f, c, w)
-                return frm, -w * dS * f
-            _, frm, f, c, w = forms[id(mesh)]
-            S, dS = law_source(material, f, c, e)
-            return frm.with_potential(-w * S), -w * dS * f
+        make = self._law_forms(size, material, walls)
 
         def cut(e: float) -> float:
             def kappa(u):
@@ -244,13 +323,7 @@ class SemiInfinite(Configuration):
             return wkb_cut(kappa, CUT_DECAY, 1.5 * self.cut(size, material, e))  # from the linear law's cut
 
         def layer(e: float) -> float:
-            """The width in u of the law's wall layer: where mu_max - mu doubles (the Jop
-            source's pole lies just beyond the wall as mu_w -> mu_max)."""
-            if not math.isfinite(top):
-                return math.inf
-            f, c = self.field_u(np.array([1e-3]))
-            dgap = (mu_s + e) * float(c[0]) / 1e-3  # d(mu_max - mu)/du at the wall
-            return (top - e) / dgap
+            return self._law_layer(size, material, e)
 
         linear = self.asymptotic(size, material, walls)
         if start is not None and 0.0 < start < top:

@@ -190,6 +190,49 @@ MakeAt = Callable[[Mesh, float], tuple[Form, np.ndarray]]
 """(mesh, e) -> (the form whose lowest eigenvalue is sigma(e), d q/d e on the element nodes)."""
 
 
+def law_row(make: MakeAt, mesh: Mesh, fine: int, ts: np.ndarray, truncation: float = 0.0) -> RowValues:
+    """The lowest eigenvalue sigma_j of the form ``make(mesh, t_j)[0]`` for every t_j, at the mesh's
+    degree and at ``fine`` (the fine value; error as :func:`family_row`), for forms
+    that are not affine in t (a law not affine in mu).  Along ascending t each pair
+    is continued from the previous one: inverse iteration from its vector with a
+    shift below the extrapolated eigenvalue (a Cholesky factor exists only below the
+    lowest eigenvalue, so one that exists proves convergence to the lowest pair),
+    until the Wielandt estimate settles; the fine degree shifted just below the
+    coarse value; Cholesky bracketing where a factor fails.  NaN where a point fails."""
+    t = np.asarray(ts, float)
+    order = np.argsort(t)
+    value, error, scales = (np.full(t.size, np.nan) for _ in range(3))
+    fine_mesh = mesh.with_order(fine)
+    prev: Eigen | None = None
+    prev_f: Eigen | None = None
+    trail: list[float] = []
+    unknowns = 0
+    grading = mesh.grading()
+    for j in order.tolist():
+        fc = make(mesh, float(t[j]))[0]
+        eig = None
+        if prev is not None:
+            step = abs(trail[-1] - trail[0]) if len(trail) > 1 else 0.0
+            pred = 2 * trail[-1] - trail[0] if len(trail) > 1 else trail[-1]
+            below = min(pred, trail[-1]) - max(2.0 * step, 1e-3 * prev.scale)
+            eig = lowest_continued(fc, below, prev.vector[fc.free], scale=prev.scale)
+        if eig is None:
+            eig = lowest_bracketed(fc)
+        ff = make(fine_mesh, float(t[j]))[0]
+        shift = eig.value - max(1e-6 * abs(eig.value), 1e-9 * eig.scale)
+        start = prev_f.vector[ff.free] if prev_f is not None else np.ones(ff.unknowns)
+        eig_f = lowest_continued(ff, shift, start, scale=eig.scale)
+        if eig_f is None:
+            eig_f = lowest_bracketed(ff)
+        prev, prev_f = eig, eig_f
+        trail = [*trail[-1:], eig.value]
+        unknowns = eig_f.unknowns
+        value[j], scales[j] = eig_f.value, eig_f.scale
+        error[j] = em.estimate(abs(eig_f.value - eig.value) + truncation * eig_f.scale,
+                               em.rounding_quotient(eig_f.scale, eig_f.unknowns, grading))
+    return RowValues(value, error, scales, unknowns)
+
+
 START_NEAR_ZERO = 0.1
 """How close to 0, as a fraction of the quotient's terms, sigma is at a Newton start
 extrapolated from the roots of neighbouring sizes (base.continued): the first

@@ -127,13 +127,20 @@ def wkb_cut(kappa: Callable[[np.ndarray], np.ndarray], target: float, start: flo
     """The smallest U >= 0 with int_0^U kappa(u) du >= ``target`` for a local decay
     rate kappa >= 0 (zero before the turning point), by the trapezoid rule on
     [0, U_max], U_max doubled from ``start`` until it holds."""
+    return float(wkb_cuts(lambda u: np.asarray(kappa(u), float)[None, :], target, start, points)[0])
+
+
+def wkb_cuts(kappa: Callable[[np.ndarray], np.ndarray], target: float, start: float = 1.0,
+             points: int = 2049) -> np.ndarray:
+    """:func:`wkb_cut` for many rates at once: ``kappa(u)`` gives one row of rates per
+    problem, (n, u.size); the cut of every row (U_max doubled until all reach it)."""
     hi = max(start, 1e-6)
     for _ in range(200):
         u = np.linspace(0.0, hi, points)
         k = np.asarray(kappa(u), float)
-        cum = np.concatenate([[0.0], np.cumsum(0.5 * (k[1:] + k[:-1]) * np.diff(u))])
-        if cum[-1] >= target:
-            j = int(np.searchsorted(cum, target))
-            return float(u[j])
+        cum = np.concatenate([np.zeros((k.shape[0], 1)), np.cumsum(0.5 * (k[:, 1:] + k[:, :-1]) * np.diff(u), axis=1)],
+                             axis=1)
+        if np.all(cum[:, -1] >= target):
+            return u[np.argmax(cum >= target, axis=1)]
         hi *= 2.0
     raise ConvergenceError("wkb_cut: the decay exponent does not reach its target")
