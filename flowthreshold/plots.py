@@ -169,8 +169,8 @@ def phase_figure(P):
     ax.set_xlim(float(P.mu_walls.min()), float(P.mu_walls.max()))
     ax.set_ylim(float(P.sizes.min()), float(P.sizes.max()))
     ax.legend(fontsize=8, loc="upper right")
-    ax.set_title(f"{P.configuration.title} ({P.configuration.describe_walls(P.walls)}): growth rate of g = 0",
-                 fontsize=9)
+    ax.set_title(f"{P.configuration.title} ({P.configuration.describe_walls(P.walls)}; {P.material.name}): "
+                 "growth rate of g = 0", fontsize=9)
     fig.tight_layout()
     return fig
 

@@ -121,7 +121,8 @@ def compare_table(loci: dict):
 
 def phase_table(P):
     c = P.configuration
-    t = _table(f"{c.title} ({c.describe_walls(P.walls)}): flows where lambda > 0 ('#'), no flow '.', failed '?'")
+    t = _table(f"{c.title} ({c.describe_walls(P.walls)}; {P.material.describe()}): flows where lambda > 0 ('#'), "
+               "no flow '.', failed '?'")
     t.add_column(f"{c.size_symbol}/d", justify="right")
     t.add_column("threshold", justify="right")
     t.add_column(f"{c.wall_symbol} {P.mu_walls[0]:g} .. {P.mu_walls[-1]:g}")
