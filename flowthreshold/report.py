@@ -81,13 +81,9 @@ class Table:
         return t
 
 
-def _table(title: str) -> Table:
-    return Table(title)
-
-
 def locus_table(L):
     c = L.configuration
-    t = _table(f"{c.title} ({c.describe_walls(L.walls)}; {L.material.describe()})")
+    t = Table(f"{c.title} ({c.describe_walls(L.walls)}; {L.material.describe()})")
     t.add_column(f"{c.size_symbol}/d", justify="right")
     t.add_column(c.wall_symbol, justify="right")
     if c.angle:
@@ -110,7 +106,7 @@ def locus_table(L):
 
 def compare_table(loci: dict):
     first = next(iter(loci.values()))
-    t = _table(f"flow thresholds ({first.material.describe()})")
+    t = Table(f"flow thresholds ({first.material.describe()})")
     t.add_column("size/d", justify="right")
     for L in loci.values():
         t.add_column(f"{L.configuration.name} {L.configuration.size_symbol} ({L.walls.bc})", justify="right")
@@ -121,7 +117,7 @@ def compare_table(loci: dict):
 
 def phase_table(P):
     c = P.configuration
-    t = _table(f"{c.title} ({c.describe_walls(P.walls)}; {P.material.describe()}): flows where lambda > 0 ('#'), "
+    t = Table(f"{c.title} ({c.describe_walls(P.walls)}; {P.material.describe()}): flows where lambda > 0 ('#'), "
                "no flow '.', failed '?'")
     t.add_column(f"{c.size_symbol}/d", justify="right")
     t.add_column("threshold", justify="right")
@@ -133,7 +129,7 @@ def phase_table(P):
 
 
 def materials_table():
-    t = _table("material presets (override with --mu-s, --A, --b)")
+    t = Table("material presets (override with --mu-s, --A, --b)")
     for col in ("name", "law", "mu_s", "A", "b", "mu_2", "I0", "validated mu <"):
         t.add_column(col, no_wrap=True)
     for m in MATERIALS.values():
@@ -197,7 +193,7 @@ def flow_lines(r) -> list[str]:
 
 def flow_curve_table(C):
     c = C.configuration
-    t = _table(f"{c.title} steady flow ({c.describe_walls(C.walls)}; {C.material.describe()})")
+    t = Table(f"{c.title} steady flow ({c.describe_walls(C.walls)}; {C.material.describe()})")
     for name in (f"{c.size_symbol}/d", c.wall_symbol, "mu_wall error", "v", "v error", "threshold", "status"):
         t.add_column(name, justify="left" if name == "status" else "right")
     for p in C.points:
@@ -215,7 +211,7 @@ def plateau_table(P):
     """A locus with mu_wall at one imposed speed beside the threshold."""
     L = P.locus
     c = L.configuration
-    t = _table(f"{c.title} ({c.describe_walls(L.walls)}; {L.material.describe()}): threshold and mu_wall at "
+    t = Table(f"{c.title} ({c.describe_walls(L.walls)}; {L.material.describe()}): threshold and mu_wall at "
                f"v = {P.v:g}")
     for name in (f"{c.size_symbol}/d", "threshold", "error", f"{c.wall_symbol} at v", "error", "above", "status"):
         t.add_column(name, justify="left" if name == "status" else "right")
@@ -231,7 +227,7 @@ def plateau_table(P):
 
 def fit_table(F):
     """The fitted parameters, their errors and intervals."""
-    t = _table(f"fit of {', '.join(F.names)} to {len(F.rows)} rows ({F.material.describe()})")
+    t = Table(f"fit of {', '.join(F.names)} to {len(F.rows)} rows ({F.material.describe()})")
     for name in ("parameter", "value", "stderr", "95% (Wald)", "95% (profile)"):
         t.add_column(name, justify="left" if name == "parameter" else "right")
     for nm in F.names:

@@ -208,8 +208,8 @@ class Chute(Configuration):
         found: dict[float, tuple[float, float]] = {}
         while True:
             new = [a for a in anchors if a not in found]
-            found.update(zip(new, zip(*(v.tolist() for v in self._first_roots(np.array(new), material, walls)),
-                                      strict=True), strict=True))
+            at, width = self._first_roots(np.array(new), material, walls)
+            found.update(zip(new, zip(at.tolist(), width.tolist(), strict=True), strict=True))
             ea = np.array([found[a][0] for a in anchors])
             wide = np.nonzero(ea[:-1] / ea[1:] >= 1.6)[0]
             if wide.size == 0 or len(anchors) > 4 * W.size:
@@ -295,8 +295,7 @@ class Chute(Configuration):
             return None
 
         e_max = float(np.max(e[live]))
-        layer = (top - e_max) / (2.0 * (mu_s + e_max) / size) if math.isfinite(top) else math.inf
-        edges = graded_into(self._edges(size, material, mu_s + e_max), 0.5 * layer)
+        edges = graded_into(self._edges(size, material, mu_s + e_max), 0.5 * self._law_layer(size, material, e_max))
         row = law_row(self._law_forms(size, material, walls), Mesh(edges, LAW_ORDERS[0]), LAW_ORDERS[1], e[live])
         ok = np.isfinite(row.value) & (row.error <= rtol * np.maximum(np.abs(row.value), row.scale))
         if not np.any(ok):
@@ -305,6 +304,12 @@ class Chute(Configuration):
         idx = np.nonzero(live)[0][ok]
         lam[idx], err[idx] = -row.value[ok], row.error[ok]
         return lam, err, row.unknowns
+
+    def _law_layer(self, size: float, material: Material, e: float) -> float:
+        """The width in y of the law's wall layer at excess e: where mu_max - mu doubles
+        (the Jop source's pole lies just beyond the wall as mu_w -> mu_max)."""
+        top = material.law.mu_max - material.mu_s
+        return (top - e) / (2.0 * (material.mu_s + e) / size) if math.isfinite(top) else math.inf
 
     def _edges(self, size: float, material: Material, mu_w: float) -> np.ndarray:
         """Elements in y graded from the wall layer (Airy length (A^2 W/2 / mu_w)^(1/3),
@@ -324,7 +329,7 @@ class Chute(Configuration):
         make = self._law_forms(size, material, walls)
 
         def layer(e: float) -> float:
-            return (top - e) / (2.0 * (mu_s + e) / size) if math.isfinite(top) else math.inf
+            return self._law_layer(size, material, e)
 
         if start is not None and 0.0 < start < top:
             e = start

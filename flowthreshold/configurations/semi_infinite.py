@@ -42,7 +42,7 @@ from ..numerics.pencil import (
     marginal_root,
     two_orders,
 )
-from ..numerics.roots import wkb_cut, wkb_cuts
+from ..numerics.roots import wkb_cuts
 from ..numerics.sem import DIRICHLET, NATURAL, Form, Mesh, geometric_edges, graded_into
 from ..numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1, mp_root
 from .base import Configuration, Outer, Route, Solve, Walls, continued, eigen_route, law_source
@@ -117,6 +117,11 @@ class SemiInfinite(Configuration):
             return np.concatenate([[0.0], np.exp(np.linspace(math.log(d), math.log(U), ELEMENTS))])
         return np.linspace(0.0, U, 2 * ELEMENTS + 1)
 
+    def _cut_edges(self, size: float, material: Material, U: float) -> np.ndarray:
+        """:meth:`edges` with every element at most U / GROWTH_ELEMENTS long (the phase
+        rows and the any-law route, whose modes reach further out than the threshold's)."""
+        return Mesh(self.edges(size, material, U), 1).subdivided(U / GROWTH_ELEMENTS).edges
+
     def spectral(self, size: float, material: Material, walls: Walls, rtol: float) -> Solve:
         left = NATURAL if walls.bc == "neumann" else DIRICHLET
 
@@ -166,7 +171,7 @@ class SemiInfinite(Configuration):
             return float(np.max(self.cut_from(size, material, mu_s + lam[live], mw[live]))), live
 
         def row_on(U: float, t: np.ndarray, tol: float) -> RowValues:
-            edges = Mesh(self.edges(size, material, U), 1).subdivided(U / GROWTH_ELEMENTS).edges
+            edges = self._cut_edges(size, material, U)
             return family_row_within(make, edges, t, tol, truncation=math.exp(-2 * CUT_DECAY))
 
         # the cut: from a guessed lambda at the row's ends, refined on those two points
@@ -223,15 +228,8 @@ class SemiInfinite(Configuration):
         ex = e[idx]
 
         def cuts(lam: np.ndarray, x: np.ndarray) -> np.ndarray:
-            def kappa(u):
-                f, c = self.field_u(u)
-                w = self.growth_weight(u, size, material)
-                p = np.broadcast_to(np.asarray(self.coefficients(u, size, material)[0], float), u.shape)
-                S = law_source(material, f[None, :], c[None, :], x[:, None])[0]
-                return np.sqrt(np.maximum(w * (lam[:, None] - S) / p, 0.0))
-
             # 513 points: the cut within ~0.3 % of the converged one (measured), inside the 1.05 margin
-            return wkb_cuts(kappa, CUT_DECAY, 1.5 * self.cut(size, material, float(np.max(x))), points=513)
+            return self._law_cuts(size, material, lam, x, points=513)
 
         bound = GROWTH_BINDING_MIN * abs(s_far)
         # lambda guessed below its value (the turning point, and so the cut, lies further out)
@@ -239,19 +237,18 @@ class SemiInfinite(Configuration):
         S_wall = law_source(material, np.ones_like(ex), np.zeros_like(ex), ex)[0]  # type: ignore[arg-type]
         lam = np.maximum(S_wall - 2.0 * (1.0 + material.A / size) * linear, s_far + 2.0 * bound)
         graded_for = 0.5 * self._law_layer(size, material, float(np.max(ex)))
-        lam_all = lam.copy()
-        need = float(np.max(cuts(lam_all, ex)))
+        need = float(np.max(cuts(lam, ex)))
         for _ in range(GROWTH_PASSES):
             if not need <= GROWTH_CUT_MAX:
                 return None
             U = 1.05 * need
-            edges = Mesh(self.edges(size, material, U), 1).subdivided(U / GROWTH_ELEMENTS).edges
+            edges = self._cut_edges(size, material, U)
             mesh = Mesh(graded_into(edges, graded_for), LAW_ORDERS[0])
             row = law_row(self._law_forms(size, material, walls), mesh, LAW_ORDERS[1], ex,
                           truncation=math.exp(-2 * CUT_DECAY))
             good = np.isfinite(row.value) & (-row.value - s_far > bound)
-            lam_all = np.where(good, -row.value, lam_all)
-            need = float(np.max(cuts(lam_all[good], ex[good]))) if np.any(good) else math.inf
+            lam = np.where(good, -row.value, lam)
+            need = float(np.max(cuts(lam[good], ex[good]))) if np.any(good) else math.inf
             if need <= U:
                 ok = good & (row.error <= rtol * np.maximum(np.abs(row.value), row.scale))
                 if not np.any(ok):
@@ -283,6 +280,20 @@ class SemiInfinite(Configuration):
 
         return make
 
+    def _law_cuts(self, size: float, material: Material, lam: np.ndarray, e: np.ndarray, points: int = 2049
+                  ) -> np.ndarray:
+        """u where the WKB exponent of sqrt(w (lambda - S(mu_w f))/p) from the turning
+        point reaches CUT_DECAY, for every (lambda, e) given (lambda = 0: the marginal
+        mode), by the trapezoid rule from 1.5 x the linear law's cut at the largest e."""
+        def kappa(u):
+            f, c = self.field_u(u)
+            w = self.growth_weight(u, size, material)
+            p = np.broadcast_to(np.asarray(self.coefficients(u, size, material)[0], float), u.shape)
+            S = law_source(material, f[None, :], c[None, :], e[:, None])[0]
+            return np.sqrt(np.maximum(w * (lam[:, None] - S) / p, 0.0))
+
+        return wkb_cuts(kappa, CUT_DECAY, 1.5 * self.cut(size, material, float(np.max(e))), points)
+
     def _law_layer(self, size: float, material: Material, e: float) -> float:
         """The width in u of the law's wall layer at excess e: where mu_max - mu doubles
         (the Jop source's pole lies just beyond the wall as mu_w -> mu_max)."""
@@ -309,19 +320,10 @@ class SemiInfinite(Configuration):
         mu_s = material.mu_s
         top = law.mu_max - mu_s  # the largest excess (mu_2 - mu_s)
 
-        def parts(u: np.ndarray, e: float):
-            f, c = self.field_u(u)
-            return (f, self.growth_weight(u, size, material), *law_source(material, f, c, e))
-
         make = self._law_forms(size, material, walls)
 
         def cut(e: float) -> float:
-            def kappa(u):
-                f, w, S, _ = parts(u, e)
-                p = np.broadcast_to(np.asarray(self.coefficients(u, size, material)[0], float), u.shape)
-                return np.sqrt(np.maximum(-w * S / p, 0.0))
-
-            return wkb_cut(kappa, CUT_DECAY, 1.5 * self.cut(size, material, e))  # from the linear law's cut
+            return float(self._law_cuts(size, material, np.zeros(1), np.array([e]))[0])
 
         def layer(e: float) -> float:
             return self._law_layer(size, material, e)
@@ -335,7 +337,7 @@ class SemiInfinite(Configuration):
         root = None
         try:
             for _ in range(6):  # the cut and the wall grading for the root found
-                edges = Mesh(self.edges(size, material, U), 1).subdivided(U / GROWTH_ELEMENTS).edges
+                edges = self._cut_edges(size, material, U)
                 mesh = Mesh(graded_into(edges, 0.5 * layer(e)), LAW_ORDERS[0])
                 graded_for = layer(e)
                 e, root = coarse_root(make, mesh, e, top, LAW_TOP, root, continued=start is not None and root is None)

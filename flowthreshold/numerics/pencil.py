@@ -23,6 +23,7 @@ from .sem import (
     lowest_inverse,
     lowest_near,
     lowest_standard,
+    shift_below,
 )
 
 
@@ -143,9 +144,7 @@ def _sweep(fam: FormFamily, ts: np.ndarray, near: np.ndarray | None, scale: floa
             pred = est[j - 1] * (ts[j] / ts[j - 1]) ** k
             below[j] = pred - 0.25 * abs(pred - est[j - 1]) - 1e-6 * abs(pred)
         elif j >= 1:
-            step = abs(est[j - 1] - est[j - 2]) if j >= 2 else 0.0
-            pred = 2 * est[j - 1] - est[j - 2] if j >= 2 else est[j - 1]
-            below[j] = min(pred, est[j - 1]) - max(2.0 * step, 1e-3 * (here or abs(est[j - 1])))
+            below[j] = shift_below(est[j - 1], est[j - 2] if j >= 2 else None, here or abs(est[j - 1]))
         got = None
         if x is not None and here is not None and np.isfinite(below[j]):
             solve = fam.factor(float(ts[j]), float(below[j]))
@@ -212,9 +211,7 @@ def law_row(make: MakeAt, mesh: Mesh, fine: int, ts: np.ndarray, truncation: flo
         fc = make(mesh, float(t[j]))[0]
         eig = None
         if prev is not None:
-            step = abs(trail[-1] - trail[0]) if len(trail) > 1 else 0.0
-            pred = 2 * trail[-1] - trail[0] if len(trail) > 1 else trail[-1]
-            below = min(pred, trail[-1]) - max(2.0 * step, 1e-3 * prev.scale)
+            below = shift_below(trail[-1], trail[0] if len(trail) > 1 else None, prev.scale)
             eig = lowest_continued(fc, below, prev.vector[fc.free], scale=prev.scale)
         if eig is None:
             eig = lowest_bracketed(fc)

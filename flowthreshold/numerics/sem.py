@@ -751,6 +751,16 @@ def _factor(form: Form, shift: float):
     return _banded_solver(form.banded(shift))
 
 
+def shift_below(last: float, before: float | None, scale: float) -> float:
+    """A shift for the next member of a family continued along a parameter: below the
+    last lowest eigenvalue and its linear extrapolation from the one ``before`` (if
+    any), by twice the last change or 1e-3 of the terms' size ``scale``, whichever is
+    more (a Cholesky factor at it then tells whether it is below the next one)."""
+    step = abs(last - before) if before is not None else 0.0
+    pred = 2.0 * last - before if before is not None else last
+    return min(pred, last) - max(2.0 * step, 1e-3 * scale)
+
+
 SETTLE_ULPS = 16.0
 """Inverse iteration stops when the Wielandt estimate changes by less than this many
 eps of the quotient's terms."""
@@ -818,19 +828,24 @@ def lowest_bracketed(form: Form, near_zero: float | None = None) -> Eigen:
     (the factor proves the shift below the lowest eigenvalue)."""
     hi, scale = form.quotient(form.full(np.ones(form.unknowns)))
     floor = 1e-3 * scale
+
+    def certified(shift: float) -> Eigen | None:  # from a shift below it, and a factor just below the result
+        eig = lowest_continued(form, shift, np.ones(form.unknowns), maxit=60, scale=scale)
+        if eig is None or _factor(form, eig.value - 1e-6 * max(abs(eig.value), floor)) is None:
+            return None
+        return eig
+
     if near_zero is not None:
-        eig = lowest_continued(form, -near_zero * scale, np.ones(form.unknowns), maxit=60, scale=scale)
-        if eig is not None and _factor(form, eig.value - 1e-6 * max(abs(eig.value), floor)) is not None:
+        eig = certified(-near_zero * scale)
+        if eig is not None:
             return eig
     lo, _ = _lower_bound(form)
     if _factor(form, lo) is None or not hi > lo:
         return lowest_standard(form)
     lo, _, hi = _bisect_shift(lambda s: _factor(form, s), lo, None, hi,
                               lambda lo, hi: hi - lo <= 0.02 * max(abs(hi), floor))
-    eig = lowest_continued(form, lo, np.ones(form.unknowns), maxit=60, scale=scale)
-    if eig is None or _factor(form, eig.value - 1e-6 * max(abs(eig.value), floor)) is None:
-        return lowest_standard(form)
-    return eig
+    eig = certified(lo)
+    return eig if eig is not None else lowest_standard(form)
 
 
 def lowest_inverse(form: Form, upper: float, tol_bracket: float = 0.1, steps: int = 10) -> Eigen:

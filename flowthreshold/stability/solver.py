@@ -22,7 +22,18 @@ import numpy as np
 
 from ..errors import ConvergenceError, InputError
 from ..numerics import errormodel as em
-from ..numerics.sem import DIRICHLET, NATURAL, Eigen, End, Form, Mesh, lowest, lowest_continued, nodeless
+from ..numerics.sem import (
+    DIRICHLET,
+    NATURAL,
+    Eigen,
+    End,
+    Form,
+    Mesh,
+    lowest,
+    lowest_continued,
+    nodeless,
+    shift_below,
+)
 from . import mesh as meshing
 from .problem import StabilityProblem
 
@@ -331,10 +342,7 @@ def growth_rates(problems: list[StabilityProblem], rtol: float = 1e-8) -> list[E
                 on, c, f = _on_mesh_pair(p, shared, rtol, near=near)
                 if c is not None and f is not None:  # the next problem starts from this one's vectors
                     trail = [*trail[-1:], c.value]
-                    step = abs(trail[-1] - trail[0]) if len(trail) > 1 else 0.0
-                    # below both this eigenvalue and the linear extrapolation to the next, with room
-                    pred = 2 * trail[-1] - trail[0] if len(trail) > 1 else trail[-1]
-                    below = min(pred, trail[-1]) - max(2.0 * step, 1e-3 * c.scale)
+                    below = shift_below(trail[-1], trail[0] if len(trail) > 1 else None, c.scale)
                     near = (below, c.vector, f.vector)
             out[i] = on if on is not None else solve(p, rtol)[0]
         except FlowThresholdError as exc:
