@@ -188,6 +188,68 @@ def test_family_row_is_the_lowest_eigenvalue_of_each_member():
         assert row.error[k] < 1e-10
 
 
+def test_coarsening_is_the_interpolant_at_the_coarse_degree():
+    """A polynomial of the coarse degree is kept (to rounding); a higher one is replaced
+    by its interpolant at the coarse LGL points (checked at those points); the
+    element ends are kept exactly, so the vector stays continuous."""
+    from flowthreshold.numerics.sem import coarsening, rule
+
+    C = coarsening(16, 10)
+    x16, x10 = rule(16).x, rule(10).x
+    low = np.polynomial.legendre.Legendre([0.3, -1.0, 0.5, 0.0, 0.2, 0.0, 0.0, 0.1, 0.0, 0.0, 0.05])
+    assert np.max(np.abs(C @ low(x16) - low(x16))) < 1e-13
+    high = np.cos(3.0 * x16)
+    back = np.polynomial.legendre.Legendre.fit(x16, C @ high, 10)  # the degree-10 polynomial C gives
+    assert np.max(np.abs(back(x10) - np.cos(3.0 * x10))) < 1e-12
+    assert np.max(np.abs(C @ high - high)) > 1e-9  # not the identity
+    assert (C[0] == np.eye(17)[0]).all() and (C[-1] == np.eye(17)[-1]).all()
+
+
+@pytest.mark.parametrize("bc", ["neumann", "dirichlet"])
+def test_coarse_difference_bounds_the_coarse_space(bc):
+    """The interpolant's quotient is at least the lowest eigenvalue of the coarse space
+    under the fine quadrature (min-max: a Galerkin solve on the coarse Lagrange basis
+    written on the fine nodes, scipy.linalg.eigh); the difference is of the size of a
+    coarse solve's own (its own quadrature) and bounds the fine value's actual error
+    (against a degree-30 solve)."""
+    import scipy.linalg as sla
+
+    from flowthreshold.numerics.pencil import coarse_difference
+    from flowthreshold.numerics.sem import DIRICHLET, lowest_standard, rule
+
+    end = NATURAL if bc == "neumann" else DIRICHLET
+    edges = np.array([0.0, 0.7, 2.0, 5.0])
+
+    def make(order):
+        m = Mesh(edges, order)
+        x = m.element_nodes()
+        return Form(m, 1.0, 40.0 * np.expm1(0.5 * x), 1.0, end, DIRICHLET)
+
+    f = make(12)
+    fine = lowest_standard(f)
+    exact = lowest_standard(make(30)).value
+    for coarse in (6, 8, 10):
+        # the coarse Lagrange basis on the fine nodes, element by element
+        xc, xf = rule(coarse).x, rule(12).x
+        lag = np.array([np.polynomial.Polynomial.fit(xc, np.eye(coarse + 1)[k], coarse)(xf)
+                        for k in range(coarse + 1)]).T
+        mc = Mesh(edges, coarse)
+        B = np.zeros((f.mesh.size, mc.size))
+        for e in range(3):
+            B[f.idx[e][:, None], mc.index()[e][None, :]] = lag
+        keep = np.ones(mc.size, bool)
+        keep[-1] = False
+        keep[0] = bc == "neumann"
+        B = B[np.ix_(f.free, keep)]
+        in_space = sla.eigh(B.T @ f.dense() @ B, B.T @ np.diag(f.mass()) @ B, eigvals_only=True)[0]
+        diff = coarse_difference(f, fine.vector, fine.value, coarse)
+        assert diff >= in_space - fine.value - 1e-12 * fine.scale
+        assert in_space - fine.value > 0.0
+        solved = abs(lowest_standard(make(coarse)).value - fine.value)
+        assert solved / 30.0 < diff < 30.0 * solved
+        assert abs(fine.value - exact) <= diff
+
+
 @pytest.mark.parametrize("near_zero", [None, 0.1, 1e-6])
 @pytest.mark.parametrize("shift", [-5.0, 0.0, 3.0])
 def test_lowest_bracketed_finds_the_lowest_eigenvalue_of_any_sign(shift, near_zero):

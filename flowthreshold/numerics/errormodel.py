@@ -5,7 +5,9 @@ name:
 
 * ``truncation`` -- what the discretisation or the iteration leaves: the
   difference between two resolutions (the finer value is returned, so the
-  difference over-estimates its error by the convergence factor), a root
+  difference over-estimates its error by the convergence factor; for a
+  symmetric pencil the coarse value may be the Rayleigh quotient of the fine
+  eigenvector's coarse interpolant, pencil.coarse_difference), a root
   bracket, the tail of a series, or a proven domain-cut bound;
 * ``rounding`` -- the floor set by double precision, from :func:`rounding`;
 

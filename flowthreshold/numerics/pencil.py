@@ -1,5 +1,6 @@
 """Threshold pencils on a fixed mesh at two polynomial degrees: the value of the
-finer, and the error model's estimate from their difference."""
+finer, and the error model's estimate from their difference (for the symmetric
+pencils of the linear law without a second solve: :func:`coarse_difference`)."""
 
 from __future__ import annotations
 
@@ -37,16 +38,26 @@ class PencilValue:
 
 def two_orders(make: Callable[[Mesh], Form], mesh: Mesh, coarse: int, fine: int, truncation: float = 0.0,
                upper: float | None = None) -> PencilValue:
-    """The lowest eigenvalue of ``make(mesh)`` at degrees ``coarse`` and ``fine``:
-    the fine value, error SAFETY * (|difference| + truncation + rounding).  The
-    coarse solve is shifted inverse iteration from a bracket (``upper``: an
-    estimate above the eigenvalue) or a symmetric eigensolve, the fine one
-    inverse iteration shifted just below the coarse eigenvalue."""
-    fc = make(mesh.with_order(coarse))
-    e1 = lowest_inverse(fc, upper) if upper is not None else lowest_standard(fc)
-    e2 = lowest_near(make(mesh.with_order(fine)), e1.value)
-    err = em.estimate(abs(e2.value - e1.value) + truncation, em.rounding_quotient(e2.scale, e2.unknowns, mesh.grading()))
-    return PencilValue(e2.value, err, e2.unknowns, e2)
+    """The lowest eigenvalue of ``make(mesh)`` at degree ``fine``, its error from the
+    degree ``coarse`` (:func:`coarse_difference`): SAFETY * (difference + truncation +
+    rounding).  The solve is shifted inverse iteration from a bracket (``upper``: an
+    estimate above the eigenvalue) or a symmetric eigensolve."""
+    f = make(mesh.with_order(fine))
+    e = lowest_inverse(f, upper) if upper is not None else lowest_standard(f)
+    diff = coarse_difference(f, e.vector, e.value, coarse)
+    err = em.estimate(diff + truncation, em.rounding_quotient(e.scale, e.unknowns, mesh.grading()))
+    return PencilValue(e.value, err, e.unknowns, e)
+
+
+def coarse_difference(form: Form, g: np.ndarray, value: float, coarse: int) -> float:
+    """The error model's difference between degrees for the lowest eigenpair
+    (``value``, full vector ``g``) of ``form``: the Rayleigh quotient of g's interpolant
+    at degree ``coarse`` (:meth:`~.sem.Form.coarsened`) minus ``value``.  By the min-max
+    principle that quotient is at least the lowest eigenvalue of the degree-``coarse``
+    space, so the difference is at least the one a second solve at that degree would
+    give, without the solve."""
+    q, _ = form.quotient(form.coarsened(g, coarse))
+    return abs(q - value)
 
 
 @dataclass(frozen=True)
@@ -63,38 +74,37 @@ def family_row(make: Callable[[Mesh], tuple[Form, np.ndarray]], mesh: Mesh, coar
                t: np.ndarray, truncation: float = 0.0, geometric: bool = False,
                first_upper: float | None = None) -> RowValues:
     """The lowest eigenvalue sigma_j of a(g, g) - t_j b(g, g) = sigma m(g, g) for every
-    t_j, at degrees ``coarse`` and ``fine`` on one mesh (the fine value; error
-    SAFETY * (|difference| + truncation * scale + rounding)).  ``make(mesh)`` gives the
-    form of a and m and b's coefficient on the element nodes.
+    t_j at degree ``fine`` on one mesh; error SAFETY * (difference + truncation * scale
+    + rounding), the difference to degree ``coarse`` as in :func:`coarse_difference`.
+    ``make(mesh)`` gives the form of a and m and b's coefficient on the element nodes.
 
     Along ascending t the eigenpair is continued (sem.FormFamily): inverse
     iteration from the previous vector with a shift below the extrapolated
     eigenvalue (the Cholesky factor exists only below the lowest eigenvalue, so a
     factor that exists proves the iteration converges to the lowest pair), until
-    the Wielandt estimate settles; the fine degree is shifted just below the coarse
-    value.  A symmetric eigensolve takes over where a factor fails.  The values
+    the Wielandt estimate settles.  A symmetric eigensolve takes over where a factor fails.  The values
     returned are the vectors' Rayleigh quotients, summed for the whole row at once.
     ``first_upper``: a value above the lowest eigenvalue at the smallest t of a
-    positive definite family (the first coarse pair is then bracketed by Cholesky
+    positive definite family (the first pair is then bracketed by Cholesky
     factors, :func:`~.sem.lowest_inverse`, instead of an eigensolve)."""
     t = np.asarray(t, float)
     order = np.argsort(t)
     ts = t[order]
-    fc = FormFamily(*make(mesh.with_order(coarse)))
-    ff = FormFamily(*make(mesh.with_order(fine)))
-    est_c, xc, below_c, scale = _sweep(fc, ts, None, geometric=geometric, first_upper=first_upper)
-    est_f, xf, below_f, _ = _sweep(ff, ts, est_c, scale, geometric=geometric)
-    vc, _ = fc.quotients(ts, xc)
-    vf, sf = ff.quotients(ts, xf)
-    for k in np.nonzero(~((vc >= below_c) & (vf >= below_f)))[0]:  # cannot happen with a factor: recompute
-        c, f = lowest_standard(fc.member(ts[k])), lowest_standard(ff.member(ts[k]))
-        vc[k], vf[k], sf[k] = c.value, f.value, f.scale
+    fam = FormFamily(*make(mesh.with_order(fine)))
+    _, X, below, _ = _sweep(fam, ts, None, geometric=geometric, first_upper=first_upper)
+    v, sv = fam.quotients(ts, X)
+    bad = np.nonzero(~(v >= below))[0]  # cannot happen with a factor: recompute
+    for k in bad:
+        X[k] = lowest_standard(fam.member(ts[k])).vector[fam.form.free]
+    if bad.size:
+        v, sv = fam.quotients(ts, X)
+    vc, _ = fam.quotients(ts, fam.form.coarsened(X, coarse))  # coarse_difference, the whole row at once
     grading = mesh.grading()
-    rounding = np.array([em.rounding_quotient(v, ff.unknowns, grading) for v in sf])
-    err = np.array([em.estimate(d, r) for d, r in zip(np.abs(vf - vc) + truncation * sf, rounding, strict=True)])
+    rounding = np.array([em.rounding_quotient(x, fam.unknowns, grading) for x in sv])
+    err = np.array([em.estimate(d, r) for d, r in zip(np.abs(vc - v) + truncation * sv, rounding, strict=True)])
     value, error, scales = (np.empty(t.size) for _ in range(3))
-    value[order], error[order], scales[order] = vf, err, sf
-    return RowValues(value, error, scales, ff.unknowns)
+    value[order], error[order], scales[order] = v, err, sv
+    return RowValues(value, error, scales, fam.unknowns)
 
 
 ROW_ORDERS = ((10, 16), (16, 24))

@@ -107,6 +107,22 @@ def rule(N: int) -> Rule:
 
 
 @lru_cache(maxsize=64)
+def coarsening(fine: int, coarse: int) -> np.ndarray:
+    """(fine + 1, fine + 1): the nodal values of a degree-``fine`` polynomial on its LGL
+    points -> the values there of its interpolant at the degree-``coarse`` LGL points.
+    The end points are LGL points of both degrees, so the end rows are exact unit rows
+    (elements stay continuous)."""
+    Rf, Rc = rule(fine), rule(coarse)
+    at_coarse = _legendre(fine, Rc.x).T @ Rf.to_legendre
+    back = _legendre(coarse, Rf.x).T @ Rc.to_legendre
+    C = back @ at_coarse
+    C[0], C[-1] = 0.0, 0.0
+    C[0, 0] = C[-1, -1] = 1.0
+    C.setflags(write=False)
+    return C
+
+
+@lru_cache(maxsize=64)
 def integration_matrix(N: int) -> np.ndarray:
     """(N+1, N+1) matrix Q with (Q f)_i = int_{-1}^{x_i} f for the degree-N
     interpolant of nodal values f at the LGL points (exact for polynomials: through
@@ -385,6 +401,19 @@ class Form:
         g = np.zeros(self.mesh.size if g_free.ndim == 1 else (self.mesh.size, g_free.shape[1]))
         g[self.free] = g_free
         return g
+
+    def coarsened(self, g: np.ndarray, degree: int) -> np.ndarray:
+        """The nodal vector(s) ``g`` (full, or rows of free unknowns) with every element's
+        polynomial replaced by its interpolant at the degree-``degree`` LGL points
+        (:func:`coarsening`): a vector of the degree-``degree`` space on this mesh."""
+        C = coarsening(self.mesh.order, degree)
+        if g.shape[-1] == self.mesh.size:
+            G = np.array(g, float)
+        else:
+            G = np.zeros((*g.shape[:-1], self.mesh.size))
+            G[..., self.free] = g
+        G[..., self.idx] = G[..., self.idx] @ C.T
+        return G if g.shape[-1] == self.mesh.size else G[..., self.free]
 
     # ---------------------------------------------------------------- quotients
     def parts(self, g: np.ndarray) -> tuple[float, float, float, float, float]:
