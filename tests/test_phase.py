@@ -250,6 +250,45 @@ def test_coarse_difference_bounds_the_coarse_space(bc):
         assert abs(fine.value - exact) <= diff
 
 
+@pytest.mark.parametrize("fraction", [0.85, 1.5])  # 1.5: the first shift fails, bisection takes over
+@pytest.mark.parametrize("bc", ["neumann", "dirichlet"])
+def test_lowest_inverse_is_the_lowest_eigenvalue(bc, fraction, monkeypatch):
+    """Against a dense generalized eigensolve (scipy.linalg.eigh), on a graded mesh."""
+    import scipy.linalg as sla
+
+    from flowthreshold.numerics import sem
+
+    monkeypatch.setattr(sem, "SHIFT_FRACTION", fraction)
+    end = NATURAL if bc == "neumann" else sem.DIRICHLET
+    m = Mesh(np.array([0.0, 0.01, 0.05, 0.3, 1.5, 6.0]), 12)
+    x = m.element_nodes()
+    f = Form(m, 1.0 + 0.2 * x, 30.0 * np.expm1(0.4 * x), 2.0 + np.sin(x), end, sem.DIRICHLET)
+    ref = sla.eigh(f.dense(), np.diag(f.mass()), eigvals_only=True)[0]
+    got = sem.lowest_inverse(f, upper=10.0 * ref)
+    assert got.value == pytest.approx(ref, rel=1e-12)
+    assert sem.nodeless(got.vector)
+
+
+@pytest.mark.parametrize("p_const", [True, False])
+def test_banded_stiffness_is_the_dense_one(p_const):
+    """The gathered banded storage against the dense assembly, for a constant p (the
+    scaled unit block) and a variable one; and the two blocks agree where p is 1."""
+    m = Mesh(np.array([0.0, 0.2, 0.9, 2.0]), 7)
+    x = m.element_nodes()
+    p = 1.0 if p_const else 1.0 + x * x
+    f = Form(m, p, x, 1.0, NATURAL, NATURAL)
+    A, ab = f.dense(), f.banded()
+    n = A.shape[0]
+    B = np.zeros_like(A)
+    for d in range(ab.shape[0]):
+        B[np.arange(d, n), np.arange(n - d)] = ab[d, : n - d]
+    B = B + np.tril(B, -1).T
+    assert np.max(np.abs(A - B)) <= 1e-14 * np.max(np.abs(A))
+    if p_const:
+        general = Form(m, np.ones_like(x), x, 1.0, NATURAL, NATURAL)
+        assert np.max(np.abs(general.Ke - f.Ke)) <= 1e-13 * np.max(np.abs(f.Ke))
+
+
 @pytest.mark.parametrize("near_zero", [None, 0.1, 1e-6])
 @pytest.mark.parametrize("shift", [-5.0, 0.0, 3.0])
 def test_lowest_bracketed_finds_the_lowest_eigenvalue_of_any_sign(shift, near_zero):

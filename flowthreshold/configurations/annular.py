@@ -23,6 +23,7 @@ import math
 import numpy as np
 
 from ..materials import Material
+from ..numerics.ops import NUMPY, ops_for
 from .base import Outer, Walls, infinite
 from .semi_infinite import CUT_DECAY, SemiInfinite
 
@@ -74,18 +75,20 @@ class Annular(SemiInfinite):
         """The decay exponent beyond the turning point is P (w - sqrt(mu_w) atan(w/sqrt(mu_w))),
         w = sqrt(a e^{2u} - mu_w): w from Newton's method (from above: the function is
         convex and increasing, so every iterate is at or beyond the root), then u."""
+        xp = ops_for(size, a, mu_w)
+        if xp is NUMPY:
+            mu_w, a = np.asarray(mu_w, float), np.asarray(a, float)
         P = size / material.A
-        mu_w = np.asarray(mu_w, float)
-        sq = np.sqrt(mu_w)
+        sq = xp.sqrt(mu_w)
         target = CUT_DECAY / P
         w = target + 0.5 * math.pi * sq  # phi(w) >= w - sq pi/2: above the root
         for _ in range(60):
-            phi = w - sq * np.arctan(w / sq) - target
+            phi = w - sq * xp.atan(w / sq) - target
             step = phi * (w * w + mu_w) / (w * w)
             w = w - step
-            if np.all(np.abs(step) <= 1e-12 * w):
+            if xp.all(xp.abs(step) <= 1e-12 * w):
                 break
-        return np.maximum(0.5 * np.log((w * w + mu_w) / np.asarray(a, float)), 0.0)
+        return xp.maximum(0.5 * xp.log((w * w + mu_w) / a), 0.0)
 
     def field_u(self, u):
         return np.exp(-2.0 * u), -np.expm1(-2.0 * u)

@@ -100,7 +100,7 @@ class SemiInfinite(Configuration):
     # ---------------------------------------------------------------- routes
     def cut(self, size: float, material: Material, e: float) -> float:
         """u where the WKB decay exponent of the marginal mode at excess ``e`` reaches CUT_DECAY."""
-        return float(np.max(self.cut_from(size, material, material.mu_s, material.mu_s + e)))
+        return float(self.cut_from(size, material, material.mu_s, material.mu_s + e))
 
     def cut_from(self, size: float | np.ndarray, material: Material, a, mu_w) -> np.ndarray:
         """u where the WKB decay exponent (from the turning point) of a mode of the ODE

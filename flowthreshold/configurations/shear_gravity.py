@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..materials import Material
+from ..numerics.ops import NUMPY, ops_for
 from .base import Outer, Walls, infinite
 from .semi_infinite import CUT_DECAY, SemiInfinite
 
@@ -68,18 +69,19 @@ class ShearGravity(SemiInfinite):
         with cosh^2 t = a e^u/mu_w: t from Newton's method on the convex, increasing
         psi(t) = sinh t cosh t - t from above (psi >= 2t^3/3 and >= e^{2t}/4 - 1/4 - t
         give the start), then u."""
+        xp = ops_for(size, a, mu_w)
+        if xp is NUMPY:
+            mu_w, a = np.asarray(mu_w, float), np.asarray(a, float)
         L = size / material.A
-        a = np.asarray(a, float)
-        mu_w = np.asarray(mu_w, float)
-        K = CUT_DECAY * np.sqrt(a) / (mu_w * L)
-        t = np.minimum(np.cbrt(1.5 * K), 0.5 * np.log(4.0 * K + 1.0) + 2.0)
-        t = np.where(0.5 * np.sinh(2 * t) - t >= K, t, np.cbrt(1.5 * K))
+        K = CUT_DECAY * xp.sqrt(a) / (mu_w * L)
+        t = xp.minimum(xp.cbrt(1.5 * K), 0.5 * xp.log(4.0 * K + 1.0) + 2.0)
+        t = xp.where(0.5 * xp.sinh(2 * t) - t >= K, t, xp.cbrt(1.5 * K))
         for _ in range(100):
-            step = (0.5 * np.sinh(2 * t) - t - K) / (2.0 * np.sinh(t) ** 2)
+            step = (0.5 * xp.sinh(2 * t) - t - K) / (2.0 * xp.sinh(t) ** 2)
             t = t - step
-            if np.all(np.abs(step) <= 1e-12 * t):
+            if xp.all(xp.abs(step) <= 1e-12 * t):
                 break
-        return np.maximum(np.log(mu_w * np.cosh(t) ** 2 / a), 0.0)
+        return xp.maximum(xp.log(mu_w * xp.cosh(t) ** 2 / a), 0.0)
 
     def field_u(self, u):
         return np.exp(-u), -np.expm1(-u)

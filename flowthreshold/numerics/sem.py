@@ -75,6 +75,49 @@ def _band_index(N: int) -> tuple[np.ndarray, np.ndarray]:
     return d, i
 
 
+@lru_cache(maxsize=256)
+def _node_index(E: int, N: int) -> np.ndarray:
+    idx = np.arange(E)[:, None] * N + np.arange(N + 1)[None, :]
+    idx.setflags(write=False)
+    return idx
+
+
+@lru_cache(maxsize=64)
+def _band_gather(E: int, N: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """For E elements of degree N: flat indices taking the element blocks (E, N+1, N+1)
+    to the lower banded storage (N+1, E N + 1) -- (source, destination) of every
+    sub-diagonal entry, and of every diagonal entry (summed: shared end nodes)."""
+    d, i = _band_index(N)
+    n = E * N + 1
+    e = np.arange(E)[:, None]
+    src = (e * (N + 1) ** 2 + (i + d) * (N + 1) + i).ravel()
+    dst = (d * n + e * N + i).ravel()
+    j = np.arange(N + 1)
+    dsrc = (e * (N + 1) ** 2 + j * (N + 2)).ravel()
+    ddst = (e * N + j).ravel()
+    for a in (src, dst, dsrc, ddst):
+        a.setflags(write=False)
+    return src, dst, dsrc, ddst
+
+
+@lru_cache(maxsize=64)
+def _unit_stiffness(N: int) -> np.ndarray:
+    """D^T diag(w) D of the degree-N LGL rule: the element stiffness of p = 1 on [-1, 1]."""
+    R = rule(N)
+    K = (R.DT * R.w[None, :]) @ R.D
+    K.setflags(write=False)
+    return K
+
+
+@lru_cache(maxsize=64)
+def _past_the_end(N: int, m: int) -> np.ndarray:
+    """The entries of an (N + 1, m) lower banded array that would point past its last
+    row (ab[d, j] with j + d >= m)."""
+    mask = np.arange(m)[None, :] + np.arange(N + 1)[:, None] >= m
+    mask.setflags(write=False)
+    return mask
+
+
 @lru_cache(maxsize=64)
 def rule(N: int) -> Rule:
     """The degree-N LGL rule (Newton on (1 - x^2) P_N'(x) from Chebyshev points;
@@ -185,8 +228,8 @@ class Mesh:
         return x
 
     def index(self) -> np.ndarray:
-        """(E, N+1) global node numbers."""
-        return np.arange(self.elements)[:, None] * self.order + np.arange(self.order + 1)[None, :]
+        """(E, N+1) global node numbers (read-only, shared)."""
+        return _node_index(self.elements, self.order)
 
     def nodes(self) -> np.ndarray:
         """All node coordinates, ascending (shared end nodes once)."""
@@ -279,12 +322,12 @@ class Form:
         E, N = mesh.elements, mesh.order
         shape = (E, N + 1)
         self.mesh = mesh
+        for name, val in (("p", p), ("q", q), ("r", r)):
+            if not (math.isfinite(val) if np.ndim(val) == 0 else np.isfinite(val).all()):
+                raise ConvergenceError(f"a coefficient ({name}) of the discretised problem is not finite")
         self.p = np.broadcast_to(np.asarray(p, float), shape)
         self.q = np.broadcast_to(np.asarray(q, float), shape)
         self.r = np.broadcast_to(np.asarray(r, float), shape)
-        for name, arr in (("p", self.p), ("q", self.q), ("r", self.r)):
-            if not np.isfinite(arr).all():
-                raise ConvergenceError(f"a coefficient ({name}) of the discretised problem is not finite")
         h = mesh.half
         self.h = h
         self.idx = mesh.index()
@@ -292,7 +335,10 @@ class Form:
         wq = R.w[None, :] * h[:, None]  # quadrature weights, physical
         self.wq = wq
         # element stiffness blocks: (2/h) D^T diag(w p) D  (D on [-1, 1], so d/dx = D / h)
-        self.Ke = (R.DT[None, :, :] * (R.w[None, :] * self.p / h[:, None])[:, None, :]) @ R.D
+        if np.ndim(p) == 0:  # a constant p: the unit block scaled
+            self.Ke = (float(p) / h)[:, None, None] * _unit_stiffness(N)[None]
+        else:
+            self.Ke = (R.DT[None, :, :] * (R.w[None, :] * self.p / h[:, None])[:, None, :]) @ R.D
         self.qd = np.bincount(self.idx.ravel(), weights=(wq * self.q).ravel(), minlength=n)
         self.qabs = np.bincount(self.idx.ravel(), weights=np.abs(wq * self.q).ravel(), minlength=n)
         self.rd = np.bincount(self.idx.ravel(), weights=(wq * self.r).ravel(), minlength=n)
@@ -343,11 +389,12 @@ class Form:
         K = getattr(self, "_Kb", None)
         if K is None:
             n, N = self.mesh.size, self.mesh.order
-            K = np.zeros((N + 1, n))
-            d, i = _band_index(N)
-            K[d[None, :], self.idx[:, i]] = self.Ke[:, i + d, i]
-            j = np.arange(N + 1)
-            K[0] = np.bincount(self.idx.ravel(), weights=self.Ke[:, j, j].ravel(), minlength=n)
+            src, dst, dsrc, ddst = _band_gather(self.mesh.elements, N)
+            flat = self.Ke.ravel()
+            K = np.zeros((N + 1) * n)
+            K[dst] = flat[src]
+            K[:n] = np.bincount(ddst, weights=flat[dsrc], minlength=n)
+            K = K.reshape(N + 1, n)
             self._Kb = K
         return K
 
@@ -378,9 +425,7 @@ class Form:
         if K is None:
             start, stop = self._free_range()
             K = self._stiffness_banded()[:, start:stop].copy()
-            m = K.shape[1]
-            for d in range(1, self.mesh.order + 1):
-                K[d, max(m - d, 0):] = 0.0
+            K[_past_the_end(self.mesh.order, K.shape[1])] = 0.0
             self._Kbf = K
         return K
 
@@ -877,14 +922,28 @@ def lowest_bracketed(form: Form, near_zero: float | None = None) -> Eigen:
     return eig if eig is not None else lowest_standard(form)
 
 
-def lowest_inverse(form: Form, upper: float, tol_bracket: float = 0.1, steps: int = 10) -> Eigen:
+WIELANDT_FIRST = 3
+"""Inverse-iteration steps at shift 0 before :func:`lowest_inverse` guesses its shift."""
+SHIFT_FRACTION = 0.85
+""":func:`lowest_inverse` tries the shift this fraction of the first upper bound."""
+LOOSE = 1e-8
+POLISH_GAP = 1e-6
+""":func:`lowest_inverse` iterates until its estimate settles to LOOSE (relative), then
+takes one step from POLISH_GAP (relative) below it."""
+
+
+def lowest_inverse(form: Form, upper: float, tol_bracket: float = 0.1, maxit: int = 40) -> Eigen:
     """The lowest eigenpair of a positive definite pencil by shifted inverse
-    iteration, without an eigensolver: the Cholesky factor of a - s m exists only
-    for s below the lowest eigenvalue, so bisection between 0 and ``upper`` (any
-    value above it; doubled until it is) brackets it to ``tol_bracket`` of itself,
-    and inverse iteration from the lower end then contracts by
-    (mu_1 - s)/(mu_2 - s) a step.  Falls back to :func:`lowest_standard` when the
-    pencil is not positive definite."""
+    iteration, without an eigensolver.  The Cholesky factor of a - s m exists only
+    for s below the lowest eigenvalue mu_1.  A few steps at s = 0 give the Wielandt
+    estimate w >= mu_1; the shift SHIFT_FRACTION w is tried, and if its factor does
+    not exist, bisection between 0 and ``upper`` (any value above mu_1; doubled until
+    it is) brackets mu_1 to ``tol_bracket`` of itself.  From the shift below, the
+    iteration contracts by (mu_1 - s)/(mu_2 - s) a step until the Wielandt estimate
+    settles to LOOSE of w, and one step from POLISH_GAP below that estimate (a factor
+    that exists: still below mu_1) contracts by ~POLISH_GAP more.  Falls back to
+    :func:`lowest_standard` when the pencil is not positive definite or the
+    iteration does not settle."""
     lapack = _lapack()
 
     M = form.mass()
@@ -899,24 +958,41 @@ def lowest_inverse(form: Form, upper: float, tol_bracket: float = 0.1, steps: in
         c, info = factor(A, lower=1)
         return c if info == 0 else None
 
-    c_lo = chol(0.0)
-    if c_lo is None or not upper > 0:
-        A[idx] = diag
+    def solver(c):
+        return lambda r: solve(c, r, lower=1)[0]
+
+    c0 = chol(0.0)
+    if c0 is None or not upper > 0:
         return lowest_standard(form)
-    lo, hi = 0.0, upper
-    for _ in range(60):  # make sure hi is above the lowest eigenvalue
-        c = chol(hi)
-        if c is None:
-            break
-        lo, c_lo, hi = hi, c, 2.0 * hi
-    lo, c_lo, hi = _bisect_shift(chol, lo, c_lo, hi, lambda lo, hi: hi - lo <= tol_bracket * hi)
-    x = np.ones(form.unknowns)
-    for _ in range(steps):
-        x, info = solve(c_lo, M * x, lower=1)
-        if info != 0 or not np.all(np.isfinite(x)):
-            A[idx] = diag
+    x, w = np.ones(form.unknowns), math.inf
+    for _ in range(WIELANDT_FIRST):
+        mx = M * x
+        y = solve(c0, mx, lower=1)[0]
+        my = float(mx @ y)
+        if not 0.0 < my < math.inf:
             return lowest_standard(form)
-        x = x / np.max(np.abs(x))
+        w, x = float(mx @ x) / my, y * (1.0 / math.sqrt(my))
+    lo, c_lo = SHIFT_FRACTION * w, chol(SHIFT_FRACTION * w)
+    if c_lo is None:
+        lo, c_lo, hi = 0.0, c0, min(upper, w)
+        lo, c_lo, hi = _bisect_shift(chol, lo, c_lo, hi, lambda lo, hi: hi - lo <= tol_bracket * hi)
+    # to LOOSE, then one step from just below the estimate: a shift that close makes the
+    # vector as accurate as the assembled matrix allows (on strongly graded meshes the
+    # settled vector of a shift 0.15 mu_1 below left ~1e-13 in the quotient: measured)
+    got = inverse_iteration(solver(c_lo), M, x, lo, LOOSE * w, maxit)
+    if got is None:
+        return lowest_standard(form)
+    est, x = got
+    c = chol(est - POLISH_GAP * est)
+    if c is None:  # the estimate was not within POLISH_GAP: settle with the first shift
+        got = inverse_iteration(solver(c_lo), M, x, lo, SETTLE_ULPS * EPS * w, maxit)
+        if got is None:
+            return lowest_standard(form)
+        x = got[1]
+    else:
+        x = solve(c, M * x, lower=1)[0]
     g = form.full(x)
     value, scale = form.quotient(g)
+    if not value >= lo:
+        return lowest_standard(form)
     return Eigen(value, scale, _normalise(g), (), form.unknowns)
