@@ -269,6 +269,28 @@ def test_lowest_inverse_is_the_lowest_eigenvalue(bc, fraction, monkeypatch):
     assert sem.nodeless(got.vector)
 
 
+def test_polishing_repairs_an_eigensolver_pair_and_refuses_another():
+    """A weakly confining potential on a graded mesh: the symmetric eigensolver's pair
+    is off by ~1e-9 (relative, measured) and one step from just below repairs it
+    (against certified inverse iteration); the second eigenpair is refused (no factor
+    exists just below it)."""
+    import scipy.linalg as sla
+
+    from flowthreshold.numerics import sem
+
+    m = Mesh(sem.geometric_edges(1e-2, 12.0), 28)
+    x = m.element_nodes()
+    f = Form(m, np.exp(-x), 1e-6 * np.expm1(x), 1e-6, NATURAL, sem.DIRICHLET)
+    exact = sem.lowest_inverse(f, 1e9).value
+    raw = sem.lowest_standard(f)
+    pol = sem.polished(f, raw)
+    assert abs(raw.value - exact) > 1e-12 * exact  # the failure polishing is for
+    assert pol is not None and abs(pol.value - exact) <= 1e-14 * exact
+    vals, vecs = sla.eigh(f.dense(), np.diag(f.mass()))
+    second = sem.Eigen(float(vals[1]), raw.scale, f.full(vecs[:, 1]), (), f.unknowns)
+    assert sem.polished(f, second) is None
+
+
 @pytest.mark.parametrize("p_const", [True, False])
 def test_banded_stiffness_is_the_dense_one(p_const):
     """The gathered banded storage against the dense assembly, for a constant p (the

@@ -23,7 +23,8 @@ from .sem import (
     lowest_continued,
     lowest_inverse,
     lowest_near,
-    lowest_standard,
+    lowest_polished,
+    polished,
     shift_below,
 )
 
@@ -43,7 +44,7 @@ def two_orders(make: Callable[[Mesh], Form], mesh: Mesh, coarse: int, fine: int,
     rounding).  The solve is shifted inverse iteration from a bracket (``upper``: an
     estimate above the eigenvalue) or a symmetric eigensolve."""
     f = make(mesh.with_order(fine))
-    e = lowest_inverse(f, upper) if upper is not None else lowest_standard(f)
+    e = lowest_inverse(f, upper) if upper is not None else lowest_polished(f)
     diff = coarse_difference(f, e.vector, e.value, coarse)
     err = em.estimate(diff + truncation, em.rounding_quotient(e.scale, e.unknowns, mesh.grading()))
     return PencilValue(e.value, err, e.unknowns, e)
@@ -91,14 +92,19 @@ def family_row(make: Callable[[Mesh], tuple[Form, np.ndarray]], mesh: Mesh, coar
     order = np.argsort(t)
     ts = t[order]
     fam = FormFamily(*make(mesh.with_order(fine)))
-    _, X, below, _ = _sweep(fam, ts, None, geometric=geometric, first_upper=first_upper)
-    v, sv = fam.quotients(ts, X)
-    bad = np.nonzero(~(v >= below))[0]  # cannot happen with a factor: recompute
-    for k in bad:
-        X[k] = lowest_standard(fam.member(ts[k])).vector[fam.form.free]
-    if bad.size:
-        v, sv = fam.quotients(ts, X)
-    vc, _ = fam.quotients(ts, fam.form.coarsened(X, coarse))  # coarse_difference, the whole row at once
+    _, X, below, _ = _sweep(fam, ts, geometric=geometric, first_upper=first_upper)
+    ok = np.isfinite(X).all(axis=1)
+    v, sv, vc = (np.full(ts.size, np.nan) for _ in range(3))
+    v[ok], sv[ok] = fam.quotients(ts[ok], X[ok])
+    for k in np.nonzero(ok & ~(v >= below))[0]:  # cannot happen with a factor: recompute
+        try:
+            eig = lowest_polished(fam.member(ts[k]))
+        except ConvergenceError:
+            ok[k] = False
+            continue
+        X[k], v[k], sv[k] = eig.vector[fam.form.free], eig.value, eig.scale
+    vc[ok], _ = fam.quotients(ts[ok], fam.form.coarsened(X[ok], coarse))  # coarse_difference, all at once
+    v[~ok] = np.nan
     grading = mesh.grading()
     rounding = np.array([em.rounding_quotient(x, fam.unknowns, grading) for x in sv])
     err = np.array([em.estimate(d, r) for d, r in zip(np.abs(vc - v) + truncation * sv, rounding, strict=True)])
@@ -132,12 +138,11 @@ def family_row_within(make: Callable[[Mesh], tuple[Form, np.ndarray]], edges: np
     return RowValues(value, error, scale, unknowns)
 
 
-def _sweep(fam: FormFamily, ts: np.ndarray, near: np.ndarray | None, scale: float | None = None,
+def _sweep(fam: FormFamily, ts: np.ndarray, scale: float | None = None,
            maxit: int = 40, geometric: bool = False, first_upper: float | None = None):
     """Lowest eigenpairs of the members at ascending ``ts`` (see :func:`family_row`):
-    (estimates, vectors, the shift each was iterated with, the terms' size).
-    ``near``: close estimates from a coarser degree (the shift goes just below
-    them); else the shift is extrapolated from the previous two points."""
+    (estimates, vectors, the shift each was iterated with, the terms' size), the shift
+    extrapolated from the previous two points; NaN rows where an eigensolve failed."""
     n = ts.size
     est = np.empty(n)
     below = np.full(n, -np.inf)
@@ -147,9 +152,7 @@ def _sweep(fam: FormFamily, ts: np.ndarray, near: np.ndarray | None, scale: floa
     for j in range(n):
         # the size of the quotient's terms here: the first point's, scaled with sigma on decades
         here = scale if not (geometric and j >= 1 and scale is not None) else scale * est[j - 1] / est[0]
-        if near is not None:
-            below[j] = near[j] - max(1e-6 * abs(near[j]), 1e-9 * (here or abs(near[j])))
-        elif geometric and j >= 2 and est[j - 1] > 0 and est[j - 2] > 0:
+        if geometric and j >= 2 and est[j - 1] > 0 and est[j - 2] > 0:
             k = math.log(est[j - 1] / est[j - 2]) / math.log(ts[j - 1] / ts[j - 2])
             pred = est[j - 1] * (ts[j] / ts[j - 1]) ** k
             below[j] = pred - 0.25 * abs(pred - est[j - 1]) - 1e-6 * abs(pred)
@@ -162,14 +165,14 @@ def _sweep(fam: FormFamily, ts: np.ndarray, near: np.ndarray | None, scale: floa
                 got = inverse_iteration(solve, M, x, float(below[j]), SETTLE_ULPS * em.EPS * here, maxit)
         if got is not None:
             est[j], x = got
-        else:  # the first point, or a failed factor: an eigensolve
+        else:  # the first point, or a failed factor: an eigensolve (polished)
             member = fam.member(float(ts[j]))
-            if near is not None:
-                eig = lowest_near(member, float(near[j]))
-            elif j == 0 and first_upper is not None:
-                eig = lowest_inverse(member, first_upper)
-            else:
-                eig = lowest_standard(member)
+            try:
+                eig = lowest_inverse(member, first_upper) if j == 0 and first_upper is not None \
+                    else lowest_polished(member)
+            except ConvergenceError:
+                est[j], X[j], below[j] = np.nan, np.nan, np.inf  # a NaN row: left to the caller's fallback
+                continue
             est[j], x, below[j] = eig.value, eig.vector[member.free], -np.inf
             scale = eig.scale if scale is None else scale
         X[j] = x
@@ -200,43 +203,43 @@ MakeAt = Callable[[Mesh, float], tuple[Form, np.ndarray]]
 
 
 def law_row(make: MakeAt, mesh: Mesh, fine: int, ts: np.ndarray, truncation: float = 0.0) -> RowValues:
-    """The lowest eigenvalue sigma_j of the form ``make(mesh, t_j)[0]`` for every t_j, at the mesh's
-    degree and at ``fine`` (the fine value; error as :func:`family_row`), for forms
-    that are not affine in t (a law not affine in mu).  Along ascending t each pair
-    is continued from the previous one: inverse iteration from its vector with a
-    shift below the extrapolated eigenvalue (a Cholesky factor exists only below the
-    lowest eigenvalue, so one that exists proves convergence to the lowest pair),
-    until the Wielandt estimate settles; the fine degree shifted just below the
-    coarse value; Cholesky bracketing where a factor fails.  NaN where a point fails."""
+    """The lowest eigenvalue sigma_j of the form ``make(mesh, t_j)[0]`` for every t_j, at degree
+    ``fine`` on the mesh (error as :func:`family_row`, the difference to the mesh's own degree
+    by :func:`coarse_difference`), for forms that are not affine in t (a law not affine in
+    mu).  Along ascending t each eigenpair is continued from the previous one: inverse
+    iteration from its vector with a shift below the extrapolated eigenvalue (a Cholesky
+    factor exists only below the lowest eigenvalue, so one that exists proves convergence
+    to the lowest pair), until the Wielandt estimate settles to LOOSE, then polished
+    (:func:`~.sem.polished`: the single degree's estimate does not see an eigensolve's
+    own error, so the pair is made as accurate as the matrix allows); Cholesky
+    bracketing where a factor fails.  NaN where a point fails."""
     t = np.asarray(ts, float)
     order = np.argsort(t)
     value, error, scales = (np.full(t.size, np.nan) for _ in range(3))
     fine_mesh = mesh.with_order(fine)
     prev: Eigen | None = None
-    prev_f: Eigen | None = None
     trail: list[float] = []
     unknowns = 0
     grading = mesh.grading()
     for j in order.tolist():
-        fc = make(mesh, float(t[j]))[0]
+        ff = make(fine_mesh, float(t[j]))[0]
         eig = None
         if prev is not None:
             below = shift_below(trail[-1], trail[0] if len(trail) > 1 else None, prev.scale)
-            eig = lowest_continued(fc, below, prev.vector[fc.free], scale=prev.scale)
+            eig = lowest_continued(ff, below, prev.vector[ff.free], scale=prev.scale, loose=True)
+            eig = polished(ff, eig) if eig is not None else None
         if eig is None:
-            eig = lowest_bracketed(fc)
-        ff = make(fine_mesh, float(t[j]))[0]
-        shift = eig.value - max(1e-6 * abs(eig.value), 1e-9 * eig.scale)
-        start = prev_f.vector[ff.free] if prev_f is not None else np.ones(ff.unknowns)
-        eig_f = lowest_continued(ff, shift, start, scale=eig.scale)
-        if eig_f is None:
-            eig_f = lowest_bracketed(ff)
-        prev, prev_f = eig, eig_f
+            try:
+                eig = lowest_bracketed(ff)  # certified and polished
+            except ConvergenceError:
+                prev, trail = None, []
+                continue
+        prev = eig
         trail = [*trail[-1:], eig.value]
-        unknowns = eig_f.unknowns
-        value[j], scales[j] = eig_f.value, eig_f.scale
-        error[j] = em.estimate(abs(eig_f.value - eig.value) + truncation * eig_f.scale,
-                               em.rounding_quotient(eig_f.scale, eig_f.unknowns, grading))
+        unknowns = eig.unknowns
+        value[j], scales[j] = eig.value, eig.scale
+        diff = coarse_difference(ff, eig.vector, eig.value, mesh.order)
+        error[j] = em.estimate(diff + truncation * eig.scale, em.rounding_quotient(eig.scale, eig.unknowns, grading))
     return RowValues(value, error, scales, unknowns)
 
 

@@ -862,7 +862,7 @@ def inverse_iteration(solve, M: np.ndarray, x: np.ndarray, below: float, settle:
 
 
 def lowest_continued(form: Form, below: float, start: np.ndarray, maxit: int = 40,
-                     scale: float | None = None) -> Eigen | None:
+                     scale: float | None = None, loose: bool = False) -> Eigen | None:
     """The lowest eigenpair by inverse iteration from a neighbouring problem's
     vector ``start`` (free unknowns) with the shift ``below``, a value under the
     lowest eigenvalue (the Cholesky factor exists only then: if it does not, None).
@@ -870,14 +870,15 @@ def lowest_continued(form: Form, below: float, start: np.ndarray, maxit: int = 4
     settles to SETTLE_ULPS eps of ``scale`` (the size of the quotient's terms;
     default: those of the start vector's quotient), and the eigenvalue returned is
     the final vector's Rayleigh quotient; None if it does not settle in ``maxit``
-    steps (the caller then uses :func:`lowest`)."""
+    steps (the caller then uses :func:`lowest`).  ``loose``: settle to LOOSE of the
+    terms' size instead, for a pair that is then :func:`polished`."""
     solve = _factor(form, below)
     if solve is None:
         return None
     x = np.array(start, float)
     if scale is None:
         scale = form.quotient(form.full(x))[1]
-    got = inverse_iteration(solve, form.mass(), x, below, SETTLE_ULPS * EPS * scale, maxit)
+    got = inverse_iteration(solve, form.mass(), x, below, (LOOSE if loose else SETTLE_ULPS * EPS) * scale, maxit)
     if got is None:
         return None
     g = form.full(got[1])
@@ -887,6 +888,48 @@ def lowest_continued(form: Form, below: float, start: np.ndarray, maxit: int = 4
     return Eigen(value, sc, _normalise(g), (), form.unknowns)
 
 
+LOOSE = 1e-8
+POLISH_GAP = 1e-6
+""":func:`lowest_inverse` iterates until its estimate settles to LOOSE (relative), then
+takes one step from POLISH_GAP (relative) below it (:func:`polished`)."""
+
+
+def polish_gap(value: float, scale: float) -> float:
+    """How far below an eigenvalue a polishing step is shifted: POLISH_GAP of it, or
+    1e-9 of the quotient's terms when it is near 0."""
+    return max(POLISH_GAP * abs(value), 1e-9 * scale)
+
+
+def polished(form: Form, eig: Eigen, solve=None) -> Eigen | None:
+    """``eig`` after one inverse step from just below its value (:func:`polish_gap`;
+    ``solve``: that factor's solver, if already made).  A shift that close makes the
+    vector as accurate as the assembled matrix allows: from an eigensolver's vector, or
+    one iterated from a shift far below, up to ~1e-13 (relative, strongly graded
+    meshes) is left in the quotient, which a coarse interpolant's quotient
+    (pencil.coarse_difference) would not see.  None when the factor does not exist:
+    then ``eig`` is not within that gap of the lowest eigenvalue."""
+    if solve is None:
+        solve = _factor(form, eig.value - polish_gap(eig.value, eig.scale))
+        if solve is None:
+            return None
+    y = solve(form.mass() * eig.vector[form.free])
+    if not np.all(np.isfinite(y)):
+        return None
+    g = form.full(y)
+    value, scale = form.quotient(g)
+    return Eigen(value, scale, _normalise(g), eig.others, form.unknowns)
+
+
+def lowest_polished(form: Form) -> Eigen:
+    """:func:`lowest_standard`, polished (:func:`polished`); ConvergenceError when the
+    eigensolver's pair is not within the polishing gap of the lowest eigenvalue."""
+    eig = lowest_standard(form)
+    got = polished(form, eig)
+    if got is None:
+        raise ConvergenceError("the eigensolver's lowest eigenpair could not be polished")
+    return got
+
+
 def lowest_bracketed(form: Form, near_zero: float | None = None) -> Eigen:
     """The lowest eigenpair without an eigensolver, for an eigenvalue of any sign:
     the Cholesky oracle (a factor of a - s m exists only for s below the lowest
@@ -894,9 +937,9 @@ def lowest_bracketed(form: Form, near_zero: float | None = None) -> Eigen:
     quotient of the constant vector until the bracket is 2 % of the eigenvalue's size,
     then inverse iteration from the shift below runs until the Wielandt estimate
     settles (:func:`lowest_continued`; the contraction is then at most ~0.02 of the
-    gap).  The result is certified: a factor just below it (1e-6 of its size) must
-    exist, so it is within that of the lowest eigenvalue.  Otherwise, and when the
-    bound fails, :func:`lowest_standard`.  ``near_zero``: the eigenvalue is expected
+    gap).  The result is certified and polished: one inverse step from a factor just
+    below it (:func:`polished`) must exist, so it is within that gap of the lowest
+    eigenvalue.  Otherwise, and when the bound fails, :func:`lowest_polished`.  ``near_zero``: the eigenvalue is expected
     within this fraction of the quotient's terms from 0 (a Newton start close to its
     root); inverse iteration from that far below 0 is tried first, without bisection
     (the factor proves the shift below the lowest eigenvalue)."""
@@ -905,9 +948,9 @@ def lowest_bracketed(form: Form, near_zero: float | None = None) -> Eigen:
 
     def certified(shift: float) -> Eigen | None:  # from a shift below it, and a factor just below the result
         eig = lowest_continued(form, shift, np.ones(form.unknowns), maxit=60, scale=scale)
-        if eig is None or _factor(form, eig.value - 1e-6 * max(abs(eig.value), floor)) is None:
+        if eig is None:
             return None
-        return eig
+        return polished(form, eig)  # its factor just below the result is the certificate
 
     if near_zero is not None:
         eig = certified(-near_zero * scale)
@@ -915,21 +958,17 @@ def lowest_bracketed(form: Form, near_zero: float | None = None) -> Eigen:
             return eig
     lo, _ = _lower_bound(form)
     if _factor(form, lo) is None or not hi > lo:
-        return lowest_standard(form)
+        return lowest_polished(form)
     lo, _, hi = _bisect_shift(lambda s: _factor(form, s), lo, None, hi,
                               lambda lo, hi: hi - lo <= 0.02 * max(abs(hi), floor))
     eig = certified(lo)
-    return eig if eig is not None else lowest_standard(form)
+    return eig if eig is not None else lowest_polished(form)
 
 
 WIELANDT_FIRST = 3
 """Inverse-iteration steps at shift 0 before :func:`lowest_inverse` guesses its shift."""
 SHIFT_FRACTION = 0.85
 """:func:`lowest_inverse` tries the shift this fraction of the first upper bound."""
-LOOSE = 1e-8
-POLISH_GAP = 1e-6
-""":func:`lowest_inverse` iterates until its estimate settles to LOOSE (relative), then
-takes one step from POLISH_GAP (relative) below it."""
 
 
 def lowest_inverse(form: Form, upper: float, tol_bracket: float = 0.1, maxit: int = 40) -> Eigen:
@@ -942,7 +981,7 @@ def lowest_inverse(form: Form, upper: float, tol_bracket: float = 0.1, maxit: in
     iteration contracts by (mu_1 - s)/(mu_2 - s) a step until the Wielandt estimate
     settles to LOOSE of w, and one step from POLISH_GAP below that estimate (a factor
     that exists: still below mu_1) contracts by ~POLISH_GAP more.  Falls back to
-    :func:`lowest_standard` when the pencil is not positive definite or the
+    :func:`lowest_polished` when the pencil is not positive definite or the
     iteration does not settle."""
     lapack = _lapack()
 
@@ -963,14 +1002,14 @@ def lowest_inverse(form: Form, upper: float, tol_bracket: float = 0.1, maxit: in
 
     c0 = chol(0.0)
     if c0 is None or not upper > 0:
-        return lowest_standard(form)
+        return lowest_polished(form)
     x, w = np.ones(form.unknowns), math.inf
     for _ in range(WIELANDT_FIRST):
         mx = M * x
         y = solve(c0, mx, lower=1)[0]
         my = float(mx @ y)
         if not 0.0 < my < math.inf:
-            return lowest_standard(form)
+            return lowest_polished(form)
         w, x = float(mx @ x) / my, y * (1.0 / math.sqrt(my))
     lo, c_lo = SHIFT_FRACTION * w, chol(SHIFT_FRACTION * w)
     if c_lo is None:
@@ -981,18 +1020,18 @@ def lowest_inverse(form: Form, upper: float, tol_bracket: float = 0.1, maxit: in
     # settled vector of a shift 0.15 mu_1 below left ~1e-13 in the quotient: measured)
     got = inverse_iteration(solver(c_lo), M, x, lo, LOOSE * w, maxit)
     if got is None:
-        return lowest_standard(form)
+        return lowest_polished(form)
     est, x = got
-    c = chol(est - POLISH_GAP * est)
+    c = chol(est - polish_gap(est, w))
     if c is None:  # the estimate was not within POLISH_GAP: settle with the first shift
         got = inverse_iteration(solver(c_lo), M, x, lo, SETTLE_ULPS * EPS * w, maxit)
         if got is None:
-            return lowest_standard(form)
+            return lowest_polished(form)
         x = got[1]
     else:
         x = solve(c, M * x, lower=1)[0]
     g = form.full(x)
     value, scale = form.quotient(g)
     if not value >= lo:
-        return lowest_standard(form)
+        return lowest_polished(form)
     return Eigen(value, scale, _normalise(g), (), form.unknowns)
