@@ -65,6 +65,23 @@ def test_a_10000_point_locus_meets_the_table(config):
     check.done()
 
 
+@pytest.mark.parametrize("a", [1.1, 1.03, 1.01, 1.003])
+@pytest.mark.parametrize("n", [17, 33, 65])
+def test_the_tail_bounds_the_interpolation_error_at_slow_decay(a, n):
+    """1/(a - x) on [-1, 1]: coefficients fall by r = 1/(a + sqrt(a^2 - 1)) = 0.64..0.93
+    a degree.  The tail bounds the interpolant's error on a fine grid (measured
+    error/tail <= 0.40); the plain sum of the last three coefficients does not when the
+    decay is slow (a randomized sweep found a chute locus at 0.44 of its estimate so)."""
+    from flowthreshold.numerics import chebfit
+
+    c = chebfit.coefficients(1.0 / (a - chebfit.nodes(n, -1.0, 1.0)))
+    x = np.linspace(-1.0, 1.0, 20001)
+    err = float(np.max(np.abs(chebfit.evaluate(c, x, -1.0, 1.0) - 1.0 / (a - x))))
+    assert err <= 0.5 * chebfit.tail(c)
+    if a <= 1.01 and n == 65:
+        assert err > float(np.sum(np.abs(c[-3:])))
+
+
 def test_the_coefficient_forecast_of_a_geometric_decay():
     """1/(2 - x) has Chebyshev coefficients 2 rho^k / sqrt(3), rho = 2 - sqrt(3):
     the forecast from 17 of them is the count that reaches the target."""

@@ -39,24 +39,40 @@ def evaluate(c: np.ndarray, t: np.ndarray, a: float, b: float) -> np.ndarray:
     return x * b1 - b2 + c[0]
 
 
+DECAY_MAX = 0.95
+"""The slowest coefficient decay per degree that :func:`tail` credits (a plateau of
+rounding-level coefficients fits a ratio near 1)."""
+
+
+def decay(c: np.ndarray) -> float:
+    """The ratio per degree at which the coefficients fall, from a least-squares line
+    through log |c_k| over the last half (at most DECAY_MAX)."""
+    k = np.arange(c.size // 2, c.size)
+    y = np.log(np.abs(c[k]) + np.finfo(float).tiny)
+    return min(math.exp(float(np.polyfit(k, y, 1)[0])), DECAY_MAX)
+
+
 def tail(c: np.ndarray, k: int = 3) -> float:
-    """The size of the last ``k`` coefficients: for a function analytic around the
-    interval the coefficients fall geometrically, so the truncation error of the
-    interpolant is of that order (it is the error estimate's truncation part,
-    checked against direct solves between the nodes by the caller)."""
-    return float(np.sum(np.abs(c[-k:])))
+    """The truncation error of the interpolant from its last ``k`` coefficients: for
+    coefficients falling geometrically by r a degree the error is at most
+    2 sum_{j >= n} |a_j| ~ 2 |c_n| r/(1 - r) (Trefethen, ATAP thm 8.2: the neglected
+    terms and their aliases), which the sum of the last k exceeds only when the decay
+    is fast; the sum is scaled up to that bound when it is not (r from
+    :func:`decay`).  The caller checks it against direct solves between the nodes."""
+    last = float(np.sum(np.abs(c[-k:])))
+    r = decay(c)
+    bound = 2.0 * r / (1.0 - r) / sum(r ** -j for j in range(k))  # the bound over the last-k sum
+    return last * max(1.0, bound)
 
 
 def needed(c: np.ndarray, target: float) -> float:
     """How many coefficients it takes for :func:`tail` to reach ``target``, by
     extrapolating the geometric decay of the last half of ``c`` (a forecast, used
     only to choose the next node count; inf when they do not fall)."""
-    k = np.arange(c.size // 2, c.size)
-    y = np.log(np.abs(c[k]) + np.finfo(float).tiny)
-    slope = float(np.polyfit(k, y, 1)[0])
-    if not slope < 0:
+    r = decay(c)
+    if not r < DECAY_MAX:
         return math.inf
-    return float(c.size + max(0.0, (math.log(target) - math.log(tail(c))) / slope))
+    return float(c.size + max(0.0, (math.log(target) - math.log(tail(c))) / math.log(r)))
 
 
 def lebesgue(n: int) -> float:
