@@ -123,11 +123,9 @@ def plateau(configuration: str | Configuration, sizes: Sequence[float] | np.ndar
 INTERPOLATE_MIN = 40
 """Loci of at least this many points (over more than 1 % in size) are interpolated
 when the configuration's first route asks for it (Route.interpolate)."""
-NODES = (17, 33, 65, 129)
+NODES = (17, 25, 33, 65, 129)
+"""Node counts tried in turn, from the route's Route.node_start for the range."""
 CHECKS = 4
-WIDE = 3.0
-"""Ranges wider than e^WIDE in size start at the second node count (every such locus
-measured needs it)."""
 
 
 def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, walls, method: str,
@@ -174,7 +172,8 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
     def worth(n: int) -> bool:  # the nodes and checks cost less than the points themselves
         return n + CHECKS <= grid.size // 2
 
-    counts = [n for n in NODES if (b - a <= WIDE or n > NODES[0]) and worth(n)]
+    first = next(n for width, n in routes[0].node_start if b - a <= width)
+    counts = [n for n in NODES if n >= first and worth(n)]
     try:
         while counts:
             n = counts.pop(0)

@@ -67,13 +67,24 @@ class Route:
     locus should rather be interpolated between solves at Chebyshev nodes in
     log(size) (``interpolate``: the route costs more than an interpolation), from
     how many points (``interpolate_from``: a vectorised form whose cost hardly grows
-    with the points is faster than 33-129 nodes below that)."""
+    with the points is faster than 33-129 nodes below that), and at how many nodes
+    the interpolation starts for a range of a given width (``node_start``:
+    (largest width of the log(size) range, node count), in order)."""
 
     method: str
     solve: Callable[[float, Material, Walls, float], Solve]
     many: Callable[[np.ndarray, Material, Walls], list] | None = None
     interpolate: bool = False
     interpolate_from: int = 0
+    node_start: tuple[tuple[float, int], ...] = ((3.0, 17), (7.0, 25), (math.inf, 33))
+
+
+LAW_NODE_START = ((3.0, 17), (math.inf, 33))
+"""Route.node_start of the any-law routes: their loci need 33-65 nodes from ranges of
+e^3 on (the glass-bead excess of annular shear and the chute nears mu_2 - mu_s at
+small sizes; measured over sizes 1..200), so a 25-node start would be spent.  The
+linear law's default: 25 nodes met 1e-12 on 40 random loci of annular shear and
+shear with gravity over every range up to e^7.1 and missed on some from e^7.5."""
 
 
 @dataclass(frozen=True)

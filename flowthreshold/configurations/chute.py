@@ -34,7 +34,7 @@ from ..numerics import roots
 from ..numerics.pencil import LAW_ORDERS, LAW_TOP, coarse_root, family_row_within, law_row, marginal_root
 from ..numerics.sem import DIRICHLET, NATURAL, Form, Mesh, geometric_edges, graded_into
 from ..numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1, mp_root
-from .base import Configuration, Route, Solve, Walls, continued, eigen_route, law_source
+from .base import LAW_NODE_START, Configuration, Route, Solve, Walls, continued, eigen_route, law_source
 
 _RATIO = 1.3
 _MP_DIGITS = 30
@@ -382,7 +382,8 @@ class Chute(Configuration):
 
     def routes(self, material: Material, walls: Walls) -> tuple[Route, ...]:
         if not material.law.affine:
-            return (Route("spectral", self.spectral_law, continued(self.spectral_law), interpolate=True),
+            return (Route("spectral", self.spectral_law, continued(self.spectral_law), interpolate=True,
+                          node_start=LAW_NODE_START),
                     eigen_route(self))
         # closed_many costs 6 ms at 200 widths and 15 ms at 1000 (33-129 nodes: 4-14 ms)
         return (Route("closed", self.closed, self.closed_many, interpolate=True, interpolate_from=1000),

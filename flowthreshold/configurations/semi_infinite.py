@@ -45,7 +45,7 @@ from ..numerics.pencil import (
 from ..numerics.roots import wkb_cuts
 from ..numerics.sem import DIRICHLET, NATURAL, Form, Mesh, geometric_edges, graded_into
 from ..numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1, mp_root
-from .base import Configuration, Outer, Route, Solve, Walls, continued, eigen_route, law_source
+from .base import LAW_NODE_START, Configuration, Outer, Route, Solve, Walls, continued, eigen_route, law_source
 
 CUT_DECAY = 40.0
 ELEMENTS = 3
@@ -412,7 +412,8 @@ class SemiInfinite(Configuration):
         if walls.outer is not None:
             return (eigen_route(self),)
         if not material.law.affine:
-            return (Route("spectral", self.spectral_law, continued(self.spectral_law), interpolate=True),
+            return (Route("spectral", self.spectral_law, continued(self.spectral_law), interpolate=True,
+                          node_start=LAW_NODE_START),
                     eigen_route(self))
         return (Route("spectral", self.spectral, self.spectral_many, interpolate=True), Route("mpmath", self.mpmath),
                 eigen_route(self))
