@@ -24,6 +24,7 @@ to ~10 digits and ``auto`` moves on to ``mpmath``.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -73,40 +74,62 @@ def _G_slope(e, s, mu_s: float, neumann: bool):
     return t1 - t2, np.abs(t1) + np.abs(t2), slope
 
 
-def _newton_many(e, lo, hi, flo, s, mu_s: float, neumann: bool, maxiter: int = 60):
+@dataclass(frozen=True)
+class NewtonRoots:
+    """:func:`_newton_many`'s result per element: the root, its width (the last step
+    or bracket, at least 4 eps of it), the size of _G's terms and its slope at the
+    last evaluation (for the error estimate), and whether the root is proven: a
+    Newton step's zero, or a bracket of 16 eps whose ends were both evaluated, with
+    opposite signs (not one that closed on an end only assumed to have a sign).  NaN
+    where an element did not stop."""
+
+    root: np.ndarray
+    width: np.ndarray
+    terms: np.ndarray
+    slope: np.ndarray
+    proven: np.ndarray
+
+
+def _newton_many(e, lo, hi, flo, s, mu_s: float, neumann: bool, maxiter: int = 60) -> NewtonRoots:
     """Newton's method on _G for every element at once, each kept in its bracket
-    [lo, hi] (flo = _G(lo); bisection when a step leaves it).  An element stops at a
-    step below 4 eps of the iterate, or at the rounding floor of _G: once steps are
-    below 1e-10 of it, when a step no longer halves, or when the bracket is within
-    16 eps.  Returns (roots, the last step or bracket, at least 4 eps of the root);
-    NaN where it does not stop."""
+    [lo, hi] (only the sign of flo = _G(lo) is used; bisection when a step leaves it).
+    An element stops at a step below 4 eps of the iterate, or at the rounding floor of
+    _G: once steps are below 1e-10 of it, when a step no longer halves, or when the
+    bracket is within 16 eps."""
     e, lo, hi = (np.array(v, float) for v in (e, lo, hi))
-    out, width = np.full(e.size, np.nan), np.full(e.size, np.nan)
+    out, width, terms, slope = (np.full(e.size, np.nan) for _ in range(4))
+    proven = np.zeros(e.size, bool)
+    lo_seen, hi_seen = np.zeros(e.size, bool), np.zeros(e.size, bool)
     prev = np.full(e.size, np.inf)
     live = np.arange(e.size)
     for _ in range(maxiter):
         if live.size == 0:
             break
         x = e[live]
-        F, _, dF = _G_slope(x, s[live], mu_s, neumann)
+        F, T, dF = _G_slope(x, s[live], mu_s, neumann)
         same = np.signbit(F) == np.signbit(flo[live])
         lo[live] = np.where(same, x, lo[live])
         hi[live] = np.where(same, hi[live], x)
+        lo_seen[live] |= same
+        hi_seen[live] |= ~same
         with np.errstate(all="ignore"):
             step = np.abs(F / dF)
             new = x - F / dF
         inside = np.isfinite(new) & (new >= lo[live]) & (new <= hi[live])
         floor = inside & (step <= 1e-10 * np.abs(x)) & (step > 0.5 * prev[live])
         tight = hi[live] - lo[live] <= 16 * em.EPS * np.abs(x)  # the bracket itself at the rounding floor
-        done = (F == 0) | (inside & (step <= 4 * em.EPS * np.abs(x))) | floor | tight
+        stepped = (F == 0) | (inside & (step <= 4 * em.EPS * np.abs(x))) | floor
+        done = stepped | tight
         new = np.where(F == 0, x, np.where(inside, new, 0.5 * (lo[live] + hi[live])))
         step = np.where(F == 0, 0.0, np.where(tight & ~inside, hi[live] - lo[live], step))
         e[live] = new
         prev[live] = np.where(inside, step, np.inf)
-        out[live[done]] = new[done]
-        width[live[done]] = np.maximum(step[done], 4 * em.EPS * np.abs(new[done]))
+        d = live[done]
+        out[d], terms[d], slope[d] = new[done], T[done], dF[done]
+        proven[d] = stepped[done] | (lo_seen[d] & hi_seen[d])
+        width[d] = np.maximum(step[done], 4 * em.EPS * np.abs(new[done]))
         live = live[~done]
-    return out, width
+    return NewtonRoots(out, width, terms, slope, proven)
 
 
 class Chute(Configuration):
@@ -156,12 +179,13 @@ class Chute(Configuration):
                                float(g[flips[0] + 1]), rtol=4 * em.EPS)
         return Solve(e, self._error(np.array([e]), np.array([width]), s, mu_s, neu)[0], "closed", None)
 
-    def _first_roots(self, sizes: np.ndarray, material: Material, walls: Walls) -> tuple[np.ndarray, np.ndarray]:
+    def _first_roots(self, sizes: np.ndarray, material: Material, walls: Walls
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The root ``closed`` finds, at many sizes at once: the same scan of e (one
         point count for all, so every ratio is <= _RATIO), the first sign change with
         every value before it finite, refined by Newton's method in that bracket (all
-        sizes at once): (roots, their widths), NaN where a size has no such sign
-        change."""
+        sizes at once): (roots, their widths, whether _G is negative below the root),
+        NaN (and False) where a size has no such sign change."""
         W = np.asarray(sizes, float)
         s, mu_s, neu = W / material.A, material.mu_s, walls.bc == "neumann"
         e_as = np.asarray(self.asymptotic(W, material, walls))  # type: ignore[arg-type]  # elementwise
@@ -175,18 +199,21 @@ class Chute(Configuration):
         k = np.argmax(flip, axis=1)
         rows = np.arange(W.size)
         ok = flip[rows, k] & (np.cumsum(~fin, axis=1)[rows, k + 1] == 0)
-        out, width = np.full(W.size, np.nan), np.full(W.size, np.nan)
+        out, width, below = np.full(W.size, np.nan), np.full(W.size, np.nan), np.zeros(W.size, bool)
         i = np.nonzero(ok)[0]
         if i.size:
             a, b = grid[i, k[i]], grid[i, k[i] + 1]
-            out[i], width[i] = _newton_many(np.sqrt(a * b), a, b, g[i, k[i]], s[i], mu_s, neu)
-        return out, width
+            got = _newton_many(np.sqrt(a * b), a, b, g[i, k[i]], s[i], mu_s, neu)
+            out[i], width[i], below[i] = got.root, got.width, np.signbit(g[i, k[i]])
+        return out, width, below
 
     @staticmethod
-    def _error(e, width, s, mu_s, neu):
+    def _error(e, width, s, mu_s, neu, terms=None, slope=None):
         """SAFETY x (the root's bracket + the rounding of the function's terms over
-        its slope + the formula's own rounding)."""
-        _, terms, slope = _G_slope(e, s, mu_s, neu)
+        its slope + the formula's own rounding); ``terms``, ``slope``: _G's at (or
+        within the last step of) the root, if known."""
+        if terms is None or slope is None:
+            _, terms, slope = _G_slope(e, s, mu_s, neu)
         slope = np.abs(slope)
         with np.errstate(all="ignore"):
             noise = em.FUNCTION_ULPS * em.EPS * terms / slope
@@ -205,11 +232,11 @@ class Chute(Configuration):
             return out
         lo, hi = float(W.min()), float(W.max())
         anchors = list(np.geomspace(lo, hi, max(2, int(np.log(hi / lo) / np.log(1.8)) + 2)))
-        found: dict[float, tuple[float, float]] = {}
+        found: dict[float, tuple[float, float, bool]] = {}
         while True:
             new = [a for a in anchors if a not in found]
-            at, width = self._first_roots(np.array(new), material, walls)
-            found.update(zip(new, zip(at.tolist(), width.tolist(), strict=True), strict=True))
+            at, width, below = self._first_roots(np.array(new), material, walls)
+            found.update(zip(new, zip(at.tolist(), width.tolist(), below.tolist(), strict=True), strict=True))
             ea = np.array([found[a][0] for a in anchors])
             wide = np.nonzero(ea[:-1] / ea[1:] >= 1.6)[0]
             if wide.size == 0 or len(anchors) > 4 * W.size:
@@ -221,17 +248,25 @@ class Chute(Configuration):
         pad = 1e-12 * ea + 2.0 * np.array([found[a][1] for a in anchors])  # each anchor root's own width
         a, b = ea[k + 1] - pad[k + 1], ea[k] + pad[k]
         s, mu_s, neu = W / material.A, material.mu_s, walls.bc == "neumann"
-        fa, fb = np.split(_G(np.concatenate([a, b]), np.concatenate([s, s]), mu_s, neu)[0], 2)
-        ok = np.isfinite(fa) & np.isfinite(fb) & (np.signbit(fa) != np.signbit(fb))
-        idx = np.nonzero(ok)[0]
+        signs = {found[x][2] for x in anchors}
+        if np.all(np.isfinite(ea)) and len(signs) == 1:
+            # _G has one sign below the first root at every anchor: Newton needs no more
+            # (a zero it reaches inside [a, b] is the first root there: the anchors'
+            # roots differ by < 1.6x, the second root lies >= 1.7x above the first)
+            fa = np.full(W.size, -1.0 if signs.pop() else 1.0)
+            idx = np.nonzero(np.isfinite(a) & np.isfinite(b) & (a < b))[0]
+        else:
+            fa, fb = np.split(_G(np.concatenate([a, b]), np.concatenate([s, s]), mu_s, neu)[0], 2)
+            idx = np.nonzero(np.isfinite(fa) & np.isfinite(fb) & (np.signbit(fa) != np.signbit(fb)))[0]
         # Newton from the anchors' roots interpolated in log-log, inside the bracket
         guess = np.exp(np.interp(np.log(W[idx]), np.log(A), np.log(ea)))
         guess = np.clip(guess, a[idx], b[idx])
-        e, width = _newton_many(guess, a[idx], b[idx], fa[idx], s[idx], mu_s, neu)
-        err = self._error(e, width, s[idx], mu_s, neu)
+        got = _newton_many(guess, a[idx], b[idx], fa[idx], s[idx], mu_s, neu)
+        err = self._error(got.root, got.width, s[idx], mu_s, neu, got.terms, got.slope)
         for j, i in enumerate(idx):
-            if np.isfinite(err[j]) and e[j] > 0:
-                out[i] = Solve(float(e[j]), float(err[j]), "closed", None)
+            # a bracket that closed on an end never evaluated: the scalar route
+            if got.proven[j] and np.isfinite(err[j]) and got.root[j] > 0:
+                out[i] = Solve(float(got.root[j]), float(err[j]), "closed", None)
         return out
 
     def growth_rates(self, mu_walls: np.ndarray, size: float, material: Material, walls: Walls, rtol: float
