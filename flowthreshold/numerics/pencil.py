@@ -83,7 +83,8 @@ def family_row(make: Callable[[Mesh], tuple[Form, np.ndarray]], mesh: Mesh, coar
     iteration from the previous vector with a shift below the extrapolated
     eigenvalue (the Cholesky factor exists only below the lowest eigenvalue, so a
     factor that exists proves the iteration converges to the lowest pair), until
-    the Wielandt estimate settles.  A symmetric eigensolve takes over where a factor fails.  The values
+    the Wielandt estimate settles.  A symmetric eigensolve, polished
+    (:func:`~.sem.lowest_polished`), takes over where a factor fails.  The values
     returned are the vectors' Rayleigh quotients, summed for the whole row at once.
     ``first_upper``: a value above the lowest eigenvalue at the smallest t of a
     positive definite family (the first pair is then bracketed by Cholesky

@@ -900,18 +900,17 @@ def polish_gap(value: float, scale: float) -> float:
     return max(POLISH_GAP * abs(value), 1e-9 * scale)
 
 
-def polished(form: Form, eig: Eigen, solve=None) -> Eigen | None:
-    """``eig`` after one inverse step from just below its value (:func:`polish_gap`;
-    ``solve``: that factor's solver, if already made).  A shift that close makes the
-    vector as accurate as the assembled matrix allows: from an eigensolver's vector, or
-    one iterated from a shift far below, up to ~1e-13 (relative, strongly graded
-    meshes) is left in the quotient, which a coarse interpolant's quotient
-    (pencil.coarse_difference) would not see.  None when the factor does not exist:
-    then ``eig`` is not within that gap of the lowest eigenvalue."""
+def polished(form: Form, eig: Eigen) -> Eigen | None:
+    """``eig`` after one inverse step from just below its value (:func:`polish_gap`).
+    A shift that close makes the vector as accurate as the assembled matrix allows:
+    from an eigensolver's vector, or one iterated from a shift far below, up to ~1e-13
+    (relative, strongly graded meshes) is left in the quotient, which a coarse
+    interpolant's quotient (pencil.coarse_difference) would not see.  None when the
+    factor does not exist: then ``eig`` is not within that gap of the lowest
+    eigenvalue."""
+    solve = _factor(form, eig.value - polish_gap(eig.value, eig.scale))
     if solve is None:
-        solve = _factor(form, eig.value - polish_gap(eig.value, eig.scale))
-        if solve is None:
-            return None
+        return None
     y = solve(form.mass() * eig.vector[form.free])
     if not np.all(np.isfinite(y)):
         return None
