@@ -53,7 +53,16 @@ ORDERS = (20, 28)
 _MP_DIGITS = 30
 MANY_MIN = 8
 """Fewer sizes than this are solved one by one."""
-MANY_ELEMENTS = 40
+MANY_ELEMENTS = 60
+MANY_ORDERS = (12, 16)
+MANY_RATIO = 2.0
+MANY_PARTS = 8
+"""The size family's mesh (``spectral_many``): degree 16 (estimate from degree 12) on
+elements growing by at most MANY_RATIO from the wall layer, none longer than
+U / MANY_PARTS.  Measured on 36 families of 37 sizes (annular, shear-gravity; both
+walls; three materials; sizes 5..500, 1..1e5 and 1e-2..1e6 A): 19 % faster than the
+single thresholds' degrees (20, 28) on ratio-4 elements, with 15 sizes above the
+nodes' 1e-13 (was 27), each of those then solved alone."""
 GROWTH_ELEMENTS = 4
 """Uniform elements over the cut domain added to the wall-graded ones for phase rows."""
 GROWTH_PASSES = 4
@@ -358,9 +367,9 @@ class SemiInfinite(Configuration):
         -(p g')' + tau q1 g = (e tau) r1 g, q1 and r1 its coefficients at size = A: one
         family in tau (numerics.pencil.family_row, continued across the sizes in
         log-log), whose lowest eigenvalue over tau is the excess.  The mesh is graded
-        geometrically (ratio <= 4) from the Airy length of the largest size and cut for
-        the smallest; each size keeps its own two-degree estimate and its own cut is
-        checked; None marks a size left to ``spectral``."""
+        geometrically (MANY_RATIO) from the Airy length of the largest size and cut for
+        the smallest, at the degrees MANY_ORDERS; each size keeps its own estimate and
+        its own cut is checked; None marks a size left to ``spectral``."""
         sizes = np.asarray(sizes, float)
         out: list[Solve | None] = [None] * sizes.size
         if sizes.size < MANY_MIN:
@@ -371,7 +380,7 @@ class SemiInfinite(Configuration):
         small = np.argsort(sizes)[:3]
         U = 1.05 * float(np.max(self.cut_from(sizes[small], material, material.mu_s, material.mu_s + guess[small])))
         d = min(self.airy_length(float(np.max(sizes)), material), U / 4)
-        edges = Mesh(geometric_edges(d, U), 1).subdivided(U / GROWTH_ELEMENTS).edges
+        edges = Mesh(geometric_edges(d, U, MANY_RATIO), 1).subdivided(U / MANY_PARTS).edges
         if edges.size - 1 > MANY_ELEMENTS:
             return out
 
@@ -382,7 +391,7 @@ class SemiInfinite(Configuration):
         tau = (sizes / A) ** 2
         try:
             first = int(np.argmin(tau))
-            row = family_row(make, Mesh(edges, ORDERS[0]), *ORDERS, tau, truncation=math.exp(-2 * CUT_DECAY),
+            row = family_row(make, Mesh(edges, MANY_ORDERS[0]), *MANY_ORDERS, tau, truncation=math.exp(-2 * CUT_DECAY),
                              geometric=True, first_upper=float(guess[first] * tau[first]))
         except ConvergenceError:
             return out
