@@ -41,6 +41,18 @@ _RATIO = 1.3
 _MP_DIGITS = 30
 
 
+SCAN_FIRST = 30.0
+"""The vectorised scan evaluates _G up to this multiple of the large-W excess first
+(where the first root lies at all but the smallest widths); the rows without a sign
+change there are scanned on to the grid's end, as in one scan."""
+
+
+def _flips(g: np.ndarray) -> np.ndarray:
+    """Where _G changes sign between neighbouring finite grid values (rows: widths)."""
+    fin = np.isfinite(g)
+    return fin[:, :-1] & fin[:, 1:] & (np.signbit(g[:, :-1]) != np.signbit(g[:, 1:])) & (g[:, :-1] != 0)
+
+
 def _G(e, s, mu_s: float, neumann: bool):
     """The characteristic function over Bi'(s0), and the size of its terms."""
     value, terms, _ = _G_slope(e, s, mu_s, neumann)
@@ -193,9 +205,16 @@ class Chute(Configuration):
         hi = np.maximum(1e3 * e_as, 10.0 * (mu_s + (math.pi * material.A / W) ** 2))
         m = int(np.max(np.log(hi / lo)) / math.log(_RATIO)) + 2
         grid = lo[:, None] * (hi / lo)[:, None] ** np.linspace(0.0, 1.0, m)[None, :]
-        g, _ = _G(grid, s[:, None], mu_s, neu)
+        # the first root lies near e_as: scan up to SCAN_FIRST e_as, the rest only for
+        # the rows without a sign change there (the values are the same as in one scan)
+        c1 = min(m, int(np.max(np.argmax(grid >= SCAN_FIRST * e_as[:, None], axis=1))) + 2)
+        g = np.full(grid.shape, np.nan)
+        g[:, :c1] = _G(grid[:, :c1], s[:, None], mu_s, neu)[0]
+        rest = np.nonzero(~np.any(_flips(g[:, :c1]), axis=1))[0]
+        if rest.size and c1 < m:
+            g[np.ix_(rest, np.arange(c1, m))] = _G(grid[rest, c1:], s[rest, None], mu_s, neu)[0]
         fin = np.isfinite(g)
-        flip = fin[:, :-1] & fin[:, 1:] & (np.signbit(g[:, :-1]) != np.signbit(g[:, 1:])) & (g[:, :-1] != 0)
+        flip = _flips(g)
         k = np.argmax(flip, axis=1)
         rows = np.arange(W.size)
         ok = flip[rows, k] & (np.cumsum(~fin, axis=1)[rows, k + 1] == 0)
