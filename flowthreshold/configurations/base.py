@@ -18,6 +18,7 @@ import numpy as np
 from .. import checks
 from ..errors import ConvergenceError, InputError
 from ..materials import Material
+from ..numerics.sem import End, Form, Mesh
 from ..stability.problem import StabilityProblem
 from ..stability.threshold import Family
 
@@ -333,6 +334,30 @@ def eigen_solve(cfg: Configuration, size: float, material: Material, walls: Wall
 def eigen_route(cfg: Configuration) -> Route:
     return Route("eigen", lambda size, material, walls, rtol: eigen_solve(cfg, size, material, walls, rtol),
                  interpolate=True)
+
+
+def law_forms(material: Material, parts: Callable[[Mesh], tuple], left: End, right: End
+              ) -> Callable[[Mesh, float], tuple[Form, np.ndarray]]:
+    """(mesh, e) -> (the form of -(p g')' - w S(mu_w f) g = sigma w g, d q/d e) for a law
+    not affine in mu, ``parts(mesh)`` giving (p, w, f, c = 1 - f) on its element nodes;
+    per mesh the form at the first e is kept and the later ones share its stiffness and
+    weight (Form.with_potential)."""
+    forms: dict[int, tuple] = {}
+
+    def make(mesh: Mesh, e: float) -> tuple[Form, np.ndarray]:
+        hit = forms.get(id(mesh))
+        if hit is None:
+            p, w, f, c = parts(mesh)
+            S, dS = law_source(material, f, c, e)
+            frm = Form(mesh, p, -w * S, w, left, right)
+            forms[id(mesh)] = (mesh, frm, w, f, c)  # the mesh kept: its id stays its own
+        else:
+            _, base, w, f, c = hit
+            S, dS = law_source(material, f, c, e)
+            frm = base.with_potential(-w * S)
+        return frm, -w * dS * f
+
+    return make
 
 
 def continued(solve: Callable[..., Solve]) -> Callable[[np.ndarray, Material, Walls], list]:

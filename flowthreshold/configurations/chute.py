@@ -35,7 +35,7 @@ from ..numerics import roots
 from ..numerics.pencil import LAW_ORDERS, LAW_TOP, coarse_root, family_row_within, law_row, marginal_root
 from ..numerics.sem import DIRICHLET, NATURAL, Form, Mesh, geometric_edges, graded_into
 from ..numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1, mp_root
-from .base import LAW_NODE_START, Configuration, Route, Solve, Walls, continued, eigen_route, law_source
+from .base import LAW_NODE_START, Configuration, Route, Solve, Walls, continued, eigen_route, law_forms
 
 _RATIO = 1.3
 _MP_DIGITS = 30
@@ -171,13 +171,19 @@ class Chute(Configuration):
         z1 = AIRY_AIP_ZERO1 if walls.bc == "neumann" else AIRY_AI_ZERO1
         return z1 * (2.0 * material.A * material.mu_s / size) ** (2.0 / 3.0)
 
+    def _scan_range(self, W, material: Material, walls: Walls):
+        """(the large-W excess, and the scan of e from 1e-3 min(it, mu_s) to beyond the
+        small-W limits (Neumann: e -> mu_s; Dirichlet: e ~ (pi A/W)^2 / <f>)), for a
+        width or an array of them."""
+        e_as = np.asarray(self.asymptotic(W, material, walls))  # elementwise
+        lo = 1e-3 * np.minimum(e_as, material.mu_s)
+        hi = np.maximum(1e3 * e_as, 10.0 * (material.mu_s + (math.pi * material.A / W) ** 2))
+        return e_as, lo, hi
+
     def _grid(self, size: float, material: Material, walls: Walls) -> np.ndarray:
-        """e from 1e-3 min(the large-W law, mu_s) to beyond the small-W limits
-        (Neumann: e -> mu_s; Dirichlet: e ~ (pi A/W)^2 / <f>)."""
-        e_as = self.asymptotic(size, material, walls)
-        lo = 1e-3 * min(e_as, material.mu_s)
-        hi = max(1e3 * e_as, 10.0 * (material.mu_s + (math.pi * material.A / size) ** 2))
-        return np.geomspace(lo, hi, int(math.log(hi / lo) / math.log(_RATIO)) + 2)
+        """The scan of e for one width (:meth:`_scan_range`), ratios <= _RATIO."""
+        _, lo, hi = self._scan_range(size, material, walls)
+        return np.geomspace(float(lo), float(hi), int(math.log(hi / lo) / math.log(_RATIO)) + 2)
 
     def closed(self, size: float, material: Material, walls: Walls, rtol: float) -> Solve:
         s, mu_s, neu = size / material.A, material.mu_s, walls.bc == "neumann"
@@ -200,9 +206,7 @@ class Chute(Configuration):
         NaN (and False) where a size has no such sign change."""
         W = np.asarray(sizes, float)
         s, mu_s, neu = W / material.A, material.mu_s, walls.bc == "neumann"
-        e_as = np.asarray(self.asymptotic(W, material, walls))  # type: ignore[arg-type]  # elementwise
-        lo = 1e-3 * np.minimum(e_as, mu_s)
-        hi = np.maximum(1e3 * e_as, 10.0 * (mu_s + (math.pi * material.A / W) ** 2))
+        e_as, lo, hi = self._scan_range(W, material, walls)
         m = int(np.max(np.log(hi / lo)) / math.log(_RATIO)) + 2
         grid = lo[:, None] * (hi / lo)[:, None] ** np.linspace(0.0, 1.0, m)[None, :]
         # the first root lies near e_as: scan up to SCAN_FIRST e_as, the rest only for
@@ -312,26 +316,13 @@ class Chute(Configuration):
         return -row.value, row.error, row.unknowns
 
     def _law_forms(self, size: float, material: Material, walls: Walls):
-        """(mesh, e) -> (the form of -(A^2 g')' - S(mu_w (1 - 2y/W)) g = sigma g, d q/d e)
-        for a law not affine in mu; per mesh the form at the first e is kept and the
-        later ones share its stiffness (Form.with_potential)."""
-        left = NATURAL if walls.bc == "neumann" else DIRICHLET
-        A2 = material.A ** 2
-        forms: dict[int, tuple] = {}
+        """:func:`~.base.law_forms` of -(A^2 g')' - S(mu_w (1 - 2y/W)) g = sigma g in y."""
 
-        def make(mesh: Mesh, e: float) -> tuple[Form, np.ndarray]:
-            if id(mesh) not in forms:
-                y = mesh.element_nodes()
-                f, c = self.shape(y, size), self.deficit(y, size)
-                S, dS = law_source(material, f, c, e)
-                frm = Form(mesh, A2, -S, 1.0, left, NATURAL)
-                forms[id(mesh)] = (mesh, frm, f, c)
-                return frm, -dS * f
-            _, frm, f, c = forms[id(mesh)]
-            S, dS = law_source(material, f, c, e)
-            return frm.with_potential(-S), -dS * f
+        def parts(mesh: Mesh) -> tuple:
+            y = mesh.element_nodes()
+            return material.A ** 2, 1.0, self.shape(y, size), self.deficit(y, size)
 
-        return make
+        return law_forms(material, parts, NATURAL if walls.bc == "neumann" else DIRICHLET, NATURAL)
 
     def _law_growth_rates(self, mu_w: np.ndarray, size: float, material: Material, walls: Walls, rtol: float
                           ) -> tuple[np.ndarray, np.ndarray, int] | None:
@@ -439,7 +430,7 @@ class Chute(Configuration):
             return (Route("spectral", self.spectral_law, continued(self.spectral_law), interpolate=True,
                           node_start=LAW_NODE_START),
                     eigen_route(self))
-        # closed_many costs 6 ms at 200 widths and 15 ms at 1000 (33-129 nodes: 4-14 ms)
+        # closed_many costs 4.6 ms at 200 widths and 10.5 ms at 1000 (129 nodes over 1..1e5: 9.2 ms)
         return (Route("closed", self.closed, self.closed_many, interpolate=True, interpolate_from=1000),
                 Route("mpmath", self.mpmath),
                 eigen_route(self))

@@ -45,7 +45,18 @@ from ..numerics.pencil import (
 from ..numerics.roots import wkb_cuts
 from ..numerics.sem import DIRICHLET, NATURAL, Form, Mesh, geometric_edges, graded_into
 from ..numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1, mp_root
-from .base import LAW_NODE_START, Configuration, Outer, Route, Solve, Walls, continued, eigen_route, law_source
+from .base import (
+    LAW_NODE_START,
+    Configuration,
+    Outer,
+    Route,
+    Solve,
+    Walls,
+    continued,
+    eigen_route,
+    law_forms,
+    law_source,
+)
 
 CUT_DECAY = 40.0
 ELEMENTS = 3
@@ -268,26 +279,13 @@ class SemiInfinite(Configuration):
         return None
 
     def _law_forms(self, size: float, material: Material, walls: Walls):
-        """(mesh, e) -> (the form of -(p g')' - w S(mu_w f) g = sigma w g, d q/d e) for a
-        law not affine in mu; per mesh the form at the first e is kept and the later
-        ones share its stiffness and weight (Form.with_potential)."""
-        left = NATURAL if walls.bc == "neumann" else DIRICHLET
-        forms: dict[int, tuple] = {}
+        """:func:`~.base.law_forms` of the growth-rate pencil in u."""
 
-        def make(mesh: Mesh, e: float) -> tuple[Form, np.ndarray]:
-            if id(mesh) not in forms:
-                u = mesh.element_nodes()
-                f, c = self.field_u(u)
-                w = self.growth_weight(u, size, material)
-                S, dS = law_source(material, f, c, e)
-                frm = Form(mesh, self.coefficients(u, size, material)[0], -w * S, w, left, DIRICHLET)
-                forms[id(mesh)] = (mesh, frm, f, c, w)
-                return frm, -w * dS * f
-            _, frm, f, c, w = forms[id(mesh)]
-            S, dS = law_source(material, f, c, e)
-            return frm.with_potential(-w * S), -w * dS * f
+        def parts(mesh: Mesh) -> tuple:
+            u = mesh.element_nodes()
+            return (self.coefficients(u, size, material)[0], self.growth_weight(u, size, material), *self.field_u(u))
 
-        return make
+        return law_forms(material, parts, NATURAL if walls.bc == "neumann" else DIRICHLET, DIRICHLET)
 
     def _law_cuts(self, size: float, material: Material, lam: np.ndarray, e: np.ndarray, points: int = 2049
                   ) -> np.ndarray:

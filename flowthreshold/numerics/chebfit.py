@@ -59,10 +59,13 @@ def tail(c: np.ndarray, k: int = 3) -> float:
     terms and their aliases), which the sum of the last k exceeds only when the decay
     is fast; the sum is scaled up to that bound when it is not (r from
     :func:`decay`).  The caller checks it against direct solves between the nodes."""
-    last = float(np.sum(np.abs(c[-k:])))
-    r = decay(c)
+    return _tail(c, decay(c), k)
+
+
+def _tail(c: np.ndarray, r: float, k: int = 3) -> float:
+    """:func:`tail` with the decay ``r`` given."""
     bound = 2.0 * r / (1.0 - r) / sum(r ** -j for j in range(k))  # the bound over the last-k sum
-    return last * max(1.0, bound)
+    return float(np.sum(np.abs(c[-k:]))) * max(1.0, bound)
 
 
 def needed(c: np.ndarray, target: float) -> float:
@@ -72,7 +75,7 @@ def needed(c: np.ndarray, target: float) -> float:
     r = decay(c)
     if not r < DECAY_MAX:
         return math.inf
-    return float(c.size + max(0.0, (math.log(target) - math.log(tail(c))) / math.log(r)))
+    return float(c.size + max(0.0, (math.log(target) - math.log(_tail(c, r))) / math.log(r)))
 
 
 def lebesgue(n: int) -> float:

@@ -93,7 +93,7 @@ def family_row(make: Callable[[Mesh], tuple[Form, np.ndarray]], mesh: Mesh, coar
     order = np.argsort(t)
     ts = t[order]
     fam = FormFamily(*make(mesh.with_order(fine)))
-    _, X, below, _ = _sweep(fam, ts, geometric=geometric, first_upper=first_upper)
+    X, below = _sweep(fam, ts, geometric=geometric, first_upper=first_upper)
     ok = np.isfinite(X).all(axis=1)
     v, sv, vc = (np.full(ts.size, np.nan) for _ in range(3))
     v[ok], sv[ok] = fam.quotients(ts[ok], X[ok])
@@ -139,12 +139,13 @@ def family_row_within(make: Callable[[Mesh], tuple[Form, np.ndarray]], edges: np
     return RowValues(value, error, scale, unknowns)
 
 
-def _sweep(fam: FormFamily, ts: np.ndarray, scale: float | None = None,
-           maxit: int = 40, geometric: bool = False, first_upper: float | None = None):
-    """Lowest eigenpairs of the members at ascending ``ts`` (see :func:`family_row`):
-    (estimates, vectors, the shift each was iterated with, the terms' size), the shift
-    extrapolated from the previous two points; NaN rows where an eigensolve failed."""
+def _sweep(fam: FormFamily, ts: np.ndarray, maxit: int = 40, geometric: bool = False,
+           first_upper: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Lowest eigenvectors of the members at ascending ``ts`` (see :func:`family_row`) and
+    the shift each was iterated with (extrapolated from the previous two points; -inf
+    after an eigensolve); NaN rows where an eigensolve failed."""
     n = ts.size
+    scale: float | None = None
     est = np.empty(n)
     below = np.full(n, -np.inf)
     X = np.empty((n, fam.unknowns))
@@ -177,7 +178,7 @@ def _sweep(fam: FormFamily, ts: np.ndarray, scale: float | None = None,
             est[j], x, below[j] = eig.value, eig.vector[member.free], -np.inf
             scale = eig.scale if scale is None else scale
         X[j] = x
-    return est, X, below, float(scale) if scale is not None else 0.0
+    return X, below
 
 
 LAW_ORDERS = (20, 28)

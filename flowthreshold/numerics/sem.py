@@ -840,13 +840,14 @@ SETTLE_ULPS = 16.0
 eps of the quotient's terms."""
 
 
-def inverse_iteration(solve, M: np.ndarray, x: np.ndarray, below: float, settle: float,
+def inverse_iteration(solve, M: np.ndarray, x: np.ndarray, below: float, settle: float | None,
                       maxit: int = 40) -> tuple[float, np.ndarray] | None:
     """x <- (a - below m)^-1 m x (``solve``, ``M`` the diagonal weight) until the
     Wielandt estimate below + (x.Mx)/(x.My) of the lowest eigenvalue changes by at
     most ``settle``: (that estimate, the last vector), or None when it does not settle
-    in ``maxit`` steps or a step is not finite."""
-    prev = math.inf
+    in ``maxit`` steps or a step is not finite.  ``settle`` None: exactly ``maxit``
+    steps, and the last estimate (an upper bound of the lowest eigenvalue)."""
+    prev = est = math.inf
     for _ in range(maxit):
         mx = M * x
         y = solve(mx)
@@ -855,10 +856,10 @@ def inverse_iteration(solve, M: np.ndarray, x: np.ndarray, below: float, settle:
             return None
         est = below + float(mx @ x) / my
         x = y * (1.0 / math.sqrt(my))  # bounded: M-norm about (sigma - shift)^-1/2
-        if abs(est - prev) <= settle:
+        if settle is not None and abs(est - prev) <= settle:
             return est, x
         prev = est
-    return None
+    return (est, x) if settle is None else None
 
 
 def lowest_continued(form: Form, below: float, start: np.ndarray, maxit: int = 40,
@@ -890,8 +891,8 @@ def lowest_continued(form: Form, below: float, start: np.ndarray, maxit: int = 4
 
 LOOSE = 1e-8
 POLISH_GAP = 1e-6
-""":func:`lowest_inverse` iterates until its estimate settles to LOOSE (relative), then
-takes one step from POLISH_GAP (relative) below it (:func:`polished`)."""
+"""An iteration whose pair is then polished settles only to LOOSE (relative); the
+polishing step starts POLISH_GAP (relative) below the value (:func:`polished`)."""
 
 
 def polish_gap(value: float, scale: float) -> float:
@@ -938,10 +939,11 @@ def lowest_bracketed(form: Form, near_zero: float | None = None) -> Eigen:
     settles (:func:`lowest_continued`; the contraction is then at most ~0.02 of the
     gap).  The result is certified and polished: one inverse step from a factor just
     below it (:func:`polished`) must exist, so it is within that gap of the lowest
-    eigenvalue.  Otherwise, and when the bound fails, :func:`lowest_polished`.  ``near_zero``: the eigenvalue is expected
-    within this fraction of the quotient's terms from 0 (a Newton start close to its
-    root); inverse iteration from that far below 0 is tried first, without bisection
-    (the factor proves the shift below the lowest eigenvalue)."""
+    eigenvalue.  Otherwise, and when the bound fails, :func:`lowest_polished`.
+    ``near_zero``: the eigenvalue is expected within this fraction of the quotient's
+    terms from 0 (a Newton start close to its root); inverse iteration from that far
+    below 0 is tried first, without bisection (the factor proves the shift below the
+    lowest eigenvalue)."""
     hi, scale = form.quotient(form.full(np.ones(form.unknowns)))
     floor = 1e-3 * scale
 
@@ -975,8 +977,8 @@ def lowest_inverse(form: Form, upper: float, tol_bracket: float = 0.1, maxit: in
     iteration, without an eigensolver.  The Cholesky factor of a - s m exists only
     for s below the lowest eigenvalue mu_1.  A few steps at s = 0 give the Wielandt
     estimate w >= mu_1; the shift SHIFT_FRACTION w is tried, and if its factor does
-    not exist, bisection between 0 and ``upper`` (any value above mu_1; doubled until
-    it is) brackets mu_1 to ``tol_bracket`` of itself.  From the shift below, the
+    not exist, bisection between 0 and min(``upper``, w) (``upper``: any value above
+    mu_1) brackets mu_1 to ``tol_bracket`` of itself.  From the shift below, the
     iteration contracts by (mu_1 - s)/(mu_2 - s) a step until the Wielandt estimate
     settles to LOOSE of w, and one step from POLISH_GAP below that estimate (a factor
     that exists: still below mu_1) contracts by ~POLISH_GAP more.  Falls back to
@@ -1002,14 +1004,10 @@ def lowest_inverse(form: Form, upper: float, tol_bracket: float = 0.1, maxit: in
     c0 = chol(0.0)
     if c0 is None or not upper > 0:
         return lowest_polished(form)
-    x, w = np.ones(form.unknowns), math.inf
-    for _ in range(WIELANDT_FIRST):
-        mx = M * x
-        y = solve(c0, mx, lower=1)[0]
-        my = float(mx @ y)
-        if not 0.0 < my < math.inf:
-            return lowest_polished(form)
-        w, x = float(mx @ x) / my, y * (1.0 / math.sqrt(my))
+    first = inverse_iteration(solver(c0), M, np.ones(form.unknowns), 0.0, None, WIELANDT_FIRST)
+    if first is None:
+        return lowest_polished(form)
+    w, x = first
     lo, c_lo = SHIFT_FRACTION * w, chol(SHIFT_FRACTION * w)
     if c_lo is None:
         lo, c_lo, hi = 0.0, c0, min(upper, w)
