@@ -39,6 +39,9 @@ CHI2_95_1 = 3.841458820694124
 TREND_P = 0.01
 """Significance below which a size trend of the residuals is reported."""
 TREND_MIN_ROWS = 6
+TREND_FLOOR = 1e-10
+"""Residuals all below this fraction of the data are the model's own rounding (its
+thresholds carry ~1e-12): no trend is read from their ranks."""
 
 
 @dataclass(frozen=True)
@@ -405,7 +408,8 @@ def _trend(rows: Sequence[FitRow], residuals: np.ndarray) -> str | None:
     from scipy.stats import spearmanr
 
     sizes = np.log([r.size for r in rows])
-    if np.ptp(sizes) == 0 or np.ptp(residuals) == 0:
+    floor = TREND_FLOOR * max(abs(r.value) for r in rows)
+    if np.ptp(sizes) == 0 or np.ptp(residuals) == 0 or np.max(np.abs(residuals)) <= floor:
         return None
     rho, p = spearmanr(sizes, residuals)
     if not (math.isfinite(rho) and p < TREND_P):

@@ -127,3 +127,14 @@ def test_fit_json_schema_and_residual_csv(tmp_path, capsys):
     assert d["chi2_reduced"] is None and d["trend"] is None and len(d["residuals"]) == 7
     assert d["parameters"]["A"]["value"] == pytest.approx(0.8, rel=1e-8)
     assert len(out.read_text().splitlines()) == 8
+
+
+def test_residuals_at_the_models_rounding_carry_no_trend():
+    from flowthreshold.calibration import TREND_FLOOR, FitRow, _trend
+
+    cfg = ft.configurations.get("annular")
+    rows = [FitRow(cfg, s, 0.3) for s in (2.0, 4.0, 8.0, 16.0, 32.0, 64.0, 128.0, 256.0)]
+    ranked = np.linspace(1.0, -1.0, len(rows))  # perfectly ranked with size: rho = -1
+    assert _trend(rows, 0.3 * TREND_FLOOR * ranked) is None  # at the rounding floor: no trend read
+    line = _trend(rows, 1e-3 * ranked)
+    assert line is not None and "rho = -1.00" in line and "above the model at small sizes" in line
