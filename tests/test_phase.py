@@ -12,8 +12,8 @@ from conftest import DATA, Check
 import flowthreshold as ft
 from flowthreshold import configurations
 from flowthreshold.materials import DISKS
-from flowthreshold.numerics.pencil import family_row
-from flowthreshold.numerics.sem import NATURAL, Form, FormFamily, Mesh
+from flowthreshold.numerics.pencil import family_row, stack_row
+from flowthreshold.numerics.sem import DIRICHLET, NATURAL, Form, FormFamily, FormStack, Mesh, element_nodes
 from flowthreshold.stability.solver import growth_rates
 
 
@@ -186,6 +186,49 @@ def test_family_row_is_the_lowest_eigenvalue_of_each_member():
         ref = sla.eigh(member.dense(), np.diag(member.mass()), eigvals_only=True)[0]
         assert row.value[k] == pytest.approx(ref, abs=1e-12 * row.scale[k])
         assert row.error[k] < 1e-10
+
+
+def _stack(p_const: bool):
+    """Three members of one structure (4 elements, degree 9), each its own mesh."""
+    edges = np.array([[0.0, 0.3, 1.0, 2.2, 4.0], [0.0, 0.1, 0.5, 1.5, 3.0], [0.0, 0.5, 1.2, 2.0, 5.0]])
+    x = element_nodes(edges, 9)
+    size = np.array([1.0, 2.0, 3.5])[:, None, None]
+    p = 1.7 if p_const else 1.0 + 0.2 * x
+    return edges, x, FormStack(edges, 9, p, size * x * x, np.exp(-0.3 * x), NATURAL, DIRICHLET), p, size
+
+
+@pytest.mark.parametrize("p_const", [True, False])
+def test_stack_members_are_the_forms_on_their_own_meshes(p_const):
+    """Each member's banded matrix, weight, quotients and coarsening are those of the
+    Form built alone on its mesh (the stack assembles all at once)."""
+    edges, x, st, p, size = _stack(p_const)
+    rng = np.random.default_rng(3)
+    X = rng.standard_normal((3, st.unknowns))
+    vals, scales = st.quotients(np.arange(3), X)
+    coarse = st.coarsened(X, 5)
+    for j in range(3):
+        alone = Form(Mesh(edges[j], 9), p if p_const else p[j], (size * x * x)[j], np.exp(-0.3 * x[j]), NATURAL,
+                     DIRICHLET)
+        ab = st.ab[j]
+        assert np.max(np.abs(ab - alone.banded())) <= 1e-14 * np.max(np.abs(ab))
+        assert np.max(np.abs(st.mass_at(j) - alone.mass())) <= 1e-15 * np.max(alone.mass())
+        v, sc = alone.quotient(alone.full(X[j]))
+        assert vals[j] == pytest.approx(v, rel=1e-13) and scales[j] == pytest.approx(sc, rel=1e-13)
+        assert np.max(np.abs(coarse[j] - alone.coarsened(X[j], 5))) < 1e-13
+        assert st.grading(np.array([j]))[0] == pytest.approx(alone.mesh.grading(), rel=1e-15)
+
+
+def test_stack_row_is_the_lowest_eigenvalue_of_each_member():
+    """Continued along the stack against a dense generalized eigensolve of each member."""
+    import scipy.linalg as sla
+
+    edges, x, st, p, size = _stack(False)
+    row = stack_row(st, size.ravel(), 6, power=1.0)
+    for j in range(3):
+        member = st.member_at(j)
+        ref = sla.eigh(member.dense(), np.diag(member.mass()), eigvals_only=True)[0]
+        assert row.value[j] == pytest.approx(ref, abs=1e-12 * row.scale[j])
+        assert 0 < row.error[j] < 1e-3 * abs(row.value[j])
 
 
 def test_coarsening_is_the_interpolant_at_the_coarse_degree():

@@ -78,9 +78,10 @@ def test_spectral_route_is_named_and_used():
 
 @pytest.mark.parametrize("config", ["annular", "shear-gravity"])
 @pytest.mark.parametrize("bc", ["neumann", "dirichlet"])
-def test_a_locus_at_the_table_sizes_is_one_family_solve_and_meets_1e12(config, bc):
-    """The table's 21 sizes (1 to 1000) at once: one mesh, the pencil continued across
-    the sizes (SemiInfinite.spectral_many), each size with its own estimate."""
+def test_a_locus_at_the_table_sizes_is_one_stacked_solve_and_meets_1e12(config, bc):
+    """The table's 21 sizes (1 to 1000) at once: each on its own mesh, the meshes
+    stacked and the pencil continued across the sizes (SemiInfinite.spectral_many),
+    each size with its own estimate."""
     rows = [r for r in THRESHOLDS if r["configuration"] == config and r["bc"] == bc and r["mu_s"] == "0.272"]
     sizes = [float(r["size"]) for r in rows]
     L = ft.locus(config, sizes, material_of(rows[0]), bc=bc)

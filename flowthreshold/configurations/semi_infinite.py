@@ -36,14 +36,14 @@ from ..numerics.pencil import (
     LAW_TOP,
     RowValues,
     coarse_root,
-    family_row,
     family_row_within,
     law_row,
     marginal_root,
+    stack_row,
     two_orders,
 )
 from ..numerics.roots import wkb_cuts
-from ..numerics.sem import DIRICHLET, NATURAL, Form, Mesh, geometric_edges, graded_into
+from ..numerics.sem import DIRICHLET, NATURAL, Form, FormStack, Mesh, element_nodes, graded_into
 from ..numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1, mp_root
 from .base import (
     LAW_NODE_START,
@@ -63,17 +63,7 @@ ELEMENTS = 3
 ORDERS = (20, 28)
 _MP_DIGITS = 30
 MANY_MIN = 8
-"""Fewer sizes than this are solved one by one."""
-MANY_ELEMENTS = 60
-MANY_ORDERS = (12, 16)
-MANY_RATIO = 2.0
-MANY_PARTS = 8
-"""The size family's mesh (``spectral_many``): degree 16 (estimate from degree 12) on
-elements growing by at most MANY_RATIO from the wall layer, none longer than
-U / MANY_PARTS.  Measured on 36 families of 37 sizes (annular, shear-gravity; both
-walls; three materials; sizes 5..500, 1..1e5 and 1e-2..1e6 A): 19 % faster than the
-single thresholds' degrees (20, 28) on ratio-4 elements, with 15 sizes above the
-nodes' 1e-13 (was 27), each of those then solved alone."""
+"""Fewer sizes than this are solved one by one (``spectral_many``)."""
 GROWTH_ELEMENTS = 4
 """Uniform elements over the cut domain added to the wall-graded ones for phase rows."""
 GROWTH_PASSES = 4
@@ -88,14 +78,26 @@ converging at 30 digits near there (measured: shear-gravity at 1e4 took 68 s,
 both fail from 1e4 to 3e4) -- the route says so at once instead."""
 
 
+def _edges(d: np.ndarray, U: np.ndarray) -> np.ndarray:
+    """The threshold meshes (:meth:`SemiInfinite.edges`) of rows with Airy lengths ``d``
+    and cuts ``U``, (rows, ELEMENTS + 1): from [0, min(d, U / (ELEMENTS + 1))] growing
+    geometrically to U (one structure for every size: they stack)."""
+    first = np.minimum(d, U / (ELEMENTS + 1))
+    t = np.linspace(0.0, 1.0, ELEMENTS)
+    edges = np.zeros((d.size, ELEMENTS + 1))
+    edges[:, 1:] = np.exp(np.log(first)[:, None] + t * np.log(U / first)[:, None])
+    edges[:, -1] = U
+    return edges
+
+
 class SemiInfinite(Configuration):
     """Base of annular and shear-gravity (see the module docstring)."""
 
     outer: Outer | None = None
 
     # a subclass gives the pencil in u, its decay exponent and scales, and its closed form
-    def coefficients(self, u: np.ndarray, size: float, material: Material):
-        """(p, q, r) of the pencil at u."""
+    def coefficients(self, u: np.ndarray, size: float | np.ndarray, material: Material):
+        """(p, q, r) of the pencil at u (``size`` an array broadcast against u: many sizes)."""
         raise NotImplementedError
 
     def field_u(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -132,10 +134,7 @@ class SemiInfinite(Configuration):
         """Elements graded geometrically from the Airy length when the wall layer
         is thin (large sizes); uniform when the mode fills the cut domain (small
         sizes, where the potential grows like e^{2u} towards the cut)."""
-        d = self.airy_length(size, material)
-        if d < U / (ELEMENTS + 1):
-            return np.concatenate([[0.0], np.exp(np.linspace(math.log(d), math.log(U), ELEMENTS))])
-        return np.linspace(0.0, U, 2 * ELEMENTS + 1)
+        return _edges(np.array([self.airy_length(size, material)]), np.array([U]))[0]
 
     def _cut_edges(self, size: float, material: Material, U: float) -> np.ndarray:
         """:meth:`edges` with every element at most U / GROWTH_ELEMENTS long (the phase
@@ -361,44 +360,35 @@ class SemiInfinite(Configuration):
         return Solve(r.value, r.error, "spectral", r.unknowns)
 
     def spectral_many(self, sizes: np.ndarray, material: Material, walls: Walls) -> list[Solve | None]:
-        """``spectral`` at many sizes on one mesh.  With tau = (size/A)^2 the pencil is
-        -(p g')' + tau q1 g = (e tau) r1 g, q1 and r1 its coefficients at size = A: one
-        family in tau (numerics.pencil.family_row, continued across the sizes in
-        log-log), whose lowest eigenvalue over tau is the excess.  The mesh is graded
-        geometrically (MANY_RATIO) from the Airy length of the largest size and cut for
-        the smallest, at the degrees MANY_ORDERS; each size keeps its own estimate and
-        its own cut is checked; None marks a size left to ``spectral``."""
+        """``spectral`` at many sizes at once: each size on the mesh and at the degrees
+        ``spectral`` would use there (cut for a guessed excess), the meshes of one
+        structure stacked (sem.FormStack: the thin-layer sizes graded, the rest
+        uniform) and the lowest eigenpair continued across the ascending sizes in
+        log-log (numerics.pencil.stack_row).  Each size keeps its own estimate, and its
+        own cut is checked for the excess found; None marks a size left to
+        ``spectral``."""
         sizes = np.asarray(sizes, float)
         out: list[Solve | None] = [None] * sizes.size
         if sizes.size < MANY_MIN:
             return out
-        A = material.A
         left = NATURAL if walls.bc == "neumann" else DIRICHLET
-        guess = (1.3 + 2.0 * A / sizes) * self.asymptotic(sizes, material, walls)  # type: ignore[arg-type]
-        small = np.argsort(sizes)[:3]
-        U = 1.05 * float(np.max(self.cut_from(sizes[small], material, material.mu_s, material.mu_s + guess[small])))
-        d = min(self.airy_length(float(np.max(sizes)), material), U / 4)
-        edges = Mesh(geometric_edges(d, U, MANY_RATIO), 1).subdivided(U / MANY_PARTS).edges
-        if edges.size - 1 > MANY_ELEMENTS:
-            return out
-
-        def make(mesh: Mesh) -> tuple[Form, np.ndarray]:
-            p, q1, r1 = self.coefficients(mesh.element_nodes(), A, material)  # at size = A: P = 1
-            return Form(mesh, p, 0.0, r1, left, DIRICHLET), -np.asarray(q1, float)
-
-        tau = (sizes / A) ** 2
+        order = np.argsort(sizes)
+        s = sizes[order]
+        guess = (1.3 + 2.0 * material.A / s) * self.asymptotic(s, material, walls)  # type: ignore[arg-type]
+        U = self.cut_from(s, material, material.mu_s, material.mu_s + guess)
+        edges = _edges(self.airy_length(s, material), U)  # type: ignore[arg-type]
+        p, q, r = self.coefficients(element_nodes(edges, ORDERS[1]), s[:, None, None], material)
         try:
-            first = int(np.argmin(tau))
-            row = family_row(make, Mesh(edges, MANY_ORDERS[0]), *MANY_ORDERS, tau, truncation=math.exp(-2 * CUT_DECAY),
-                             geometric=True, first_upper=float(guess[first] * tau[first]))
+            row = stack_row(FormStack(edges, ORDERS[1], p, q, r, left, DIRICHLET), s, ORDERS[0], self.power,
+                            truncation=math.exp(-2 * CUT_DECAY), first_upper=float(guess[0]))
         except ConvergenceError:
             return out
-        e, err = row.value / tau, row.error / tau
+        e, err = row.value, row.error
         ok = np.isfinite(e) & (e > 0)
-        cut = np.full(sizes.size, np.inf)
-        cut[ok] = self.cut_from(sizes[ok], material, material.mu_s, material.mu_s + e[ok])
-        for j in np.nonzero(ok & (cut <= U))[0]:
-            out[j] = Solve(float(e[j]), float(err[j]), "spectral", row.unknowns)
+        cut = np.full(s.size, np.inf)
+        cut[ok] = self.cut_from(s[ok], material, material.mu_s, material.mu_s + e[ok])
+        for k in np.nonzero(ok & (cut <= U))[0]:
+            out[int(order[k])] = Solve(float(e[k]), float(err[k]), "spectral", row.unknowns)
         return out
 
     def mpmath(self, size: float, material: Material, walls: Walls, rtol: float, dps: int = _MP_DIGITS) -> Solve:

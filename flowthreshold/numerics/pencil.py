@@ -15,8 +15,10 @@ from . import errormodel as em
 from .sem import (
     SETTLE_ULPS,
     Eigen,
+    FamilyMembers,
     Form,
     FormFamily,
+    FormStack,
     Mesh,
     inverse_iteration,
     lowest_bracketed,
@@ -27,6 +29,9 @@ from .sem import (
     polished,
     shift_below,
 )
+
+Members = FamilyMembers | FormStack
+"""Lowest-eigenpair problems indexed 0..n-1, each factored alone (:func:`members_row`)."""
 
 
 @dataclass(frozen=True)
@@ -72,46 +77,66 @@ class RowValues:
 
 
 def family_row(make: Callable[[Mesh], tuple[Form, np.ndarray]], mesh: Mesh, coarse: int, fine: int,
-               t: np.ndarray, truncation: float = 0.0, geometric: bool = False,
-               first_upper: float | None = None) -> RowValues:
+               t: np.ndarray, truncation: float = 0.0, first_upper: float | None = None) -> RowValues:
     """The lowest eigenvalue sigma_j of a(g, g) - t_j b(g, g) = sigma m(g, g) for every
     t_j at degree ``fine`` on one mesh; error SAFETY * (difference + truncation * scale
     + rounding), the difference to degree ``coarse`` as in :func:`coarse_difference`.
     ``make(mesh)`` gives the form of a and m and b's coefficient on the element nodes.
-
-    Along ascending t the eigenpair is continued (sem.FormFamily): inverse
-    iteration from the previous vector with a shift below the extrapolated
-    eigenvalue (the Cholesky factor exists only below the lowest eigenvalue, so a
-    factor that exists proves the iteration converges to the lowest pair), until
-    the Wielandt estimate settles.  A symmetric eigensolve, polished
-    (:func:`~.sem.lowest_polished`), takes over where a factor fails.  The values
-    returned are the vectors' Rayleigh quotients, summed for the whole row at once.
-    ``first_upper``: a value above the lowest eigenvalue at the smallest t of a
-    positive definite family (the first pair is then bracketed by Cholesky
-    factors, :func:`~.sem.lowest_inverse`, instead of an eigensolve)."""
+    The members are continued along ascending t (:func:`members_row`)."""
     t = np.asarray(t, float)
     order = np.argsort(t)
-    ts = t[order]
     fam = FormFamily(*make(mesh.with_order(fine)))
-    X, below = _sweep(fam, ts, geometric=geometric, first_upper=first_upper)
+    row = members_row(fam.along(t[order]), t[order], coarse, truncation, first_upper=first_upper)
+    value, error, scales = (np.empty(t.size) for _ in range(3))
+    value[order], error[order], scales[order] = row.value, row.error, row.scale
+    return RowValues(value, error, scales, row.unknowns)
+
+
+def stack_row(stack: FormStack, sizes: np.ndarray, coarse: int, power: float, truncation: float = 0.0,
+              first_upper: float | None = None) -> RowValues:
+    """The lowest eigenvalue of every member of ``stack`` (one problem at ascending
+    ``sizes``, each on its own mesh of one structure, the eigenvalue about sizes^``power``),
+    continued along the sizes in log-log (:func:`members_row`), error as :func:`family_row`."""
+    return members_row(stack, np.asarray(sizes, float), coarse, truncation, power, first_upper)
+
+
+def members_row(members: Members, ts: np.ndarray, coarse: int, truncation: float = 0.0, power: float | None = None,
+                first_upper: float | None = None) -> RowValues:
+    """The lowest eigenvalues of ``members`` 0..len(ts)-1 (at ascending parameters ``ts``).
+
+    Each eigenpair is continued from the previous member's: inverse iteration from its
+    vector with a shift below the extrapolated eigenvalue (the Cholesky factor exists
+    only below the lowest eigenvalue, so a factor that exists proves the iteration
+    converges to the lowest pair), until the Wielandt estimate settles.  A symmetric
+    eigensolve, polished (:func:`~.sem.lowest_polished`), takes over where a factor
+    fails.  The values returned are the vectors' Rayleigh quotients, summed for the
+    whole row at once; the errors SAFETY * (the difference to degree ``coarse``, as
+    in :func:`coarse_difference` + truncation * scale + rounding).  ``first_upper``: a
+    value above the first member's lowest eigenvalue of a positive definite row (that
+    pair is then bracketed by Cholesky factors, :func:`~.sem.lowest_inverse`, instead
+    of an eigensolve).  ``power``: the eigenvalues follow about this power of ts (the
+    extrapolation is in log-log, from the local power after the second member)."""
+    X, below = _sweep(members, ts, power=power, first_upper=first_upper)
     ok = np.isfinite(X).all(axis=1)
     v, sv, vc = (np.full(ts.size, np.nan) for _ in range(3))
-    v[ok], sv[ok] = fam.quotients(ts[ok], X[ok])
+    rows = np.nonzero(ok)[0]
+    v[ok], sv[ok] = members.quotients(rows, X[ok])
     for k in np.nonzero(ok & ~(v >= below))[0]:  # cannot happen with a factor: recompute
+        member = members.member_at(int(k))
         try:
-            eig = lowest_polished(fam.member(ts[k]))
+            eig = lowest_polished(member)
         except ConvergenceError:
             ok[k] = False
             continue
-        X[k], v[k], sv[k] = eig.vector[fam.form.free], eig.value, eig.scale
-    vc[ok], _ = fam.quotients(ts[ok], fam.form.coarsened(X[ok], coarse))  # coarse_difference, all at once
+        X[k], v[k], sv[k] = eig.vector[member.free], eig.value, eig.scale
+    rows = np.nonzero(ok)[0]
+    vc[ok], _ = members.quotients(rows, members.coarsened(X[ok], coarse))  # coarse_difference, all at once
     v[~ok] = np.nan
-    grading = mesh.grading()
-    rounding = np.array([em.rounding_quotient(x, fam.unknowns, grading) for x in sv])
+    grading = np.ones(ts.size)
+    grading[ok] = members.grading(rows)
+    rounding = np.array([em.rounding_quotient(x, members.unknowns, g) for x, g in zip(sv, grading, strict=True)])
     err = np.array([em.estimate(d, r) for d, r in zip(np.abs(vc - v) + truncation * sv, rounding, strict=True)])
-    value, error, scales = (np.empty(t.size) for _ in range(3))
-    value[order], error[order], scales[order] = v, err, sv
-    return RowValues(value, error, scales, fam.unknowns)
+    return RowValues(v, err, sv, members.unknowns)
 
 
 ROW_ORDERS = ((10, 16), (16, 24))
@@ -139,36 +164,38 @@ def family_row_within(make: Callable[[Mesh], tuple[Form, np.ndarray]], edges: np
     return RowValues(value, error, scale, unknowns)
 
 
-def _sweep(fam: FormFamily, ts: np.ndarray, maxit: int = 40, geometric: bool = False,
+def _sweep(members: Members, ts: np.ndarray, maxit: int = 40, power: float | None = None,
            first_upper: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Lowest eigenvectors of the members at ascending ``ts`` (see :func:`family_row`) and
-    the shift each was iterated with (extrapolated from the previous two points; -inf
-    after an eigensolve); NaN rows where an eigensolve failed."""
+    """Lowest eigenvectors of the members at ascending ``ts`` (see :func:`members_row`) and
+    the shift each was iterated with (extrapolated from the previous two points, or
+    with ``power`` from the first; -inf after an eigensolve); NaN rows where an
+    eigensolve failed."""
     n = ts.size
     scale: float | None = None
     est = np.empty(n)
     below = np.full(n, -np.inf)
-    X = np.empty((n, fam.unknowns))
-    M = fam.mass
+    X = np.empty((n, members.unknowns))
     x = None
+    geometric = power is not None
     for j in range(n):
         # the size of the quotient's terms here: the first point's, scaled with sigma on decades
         here = scale if not (geometric and j >= 1 and scale is not None) else scale * est[j - 1] / est[0]
-        if geometric and j >= 2 and est[j - 1] > 0 and est[j - 2] > 0:
-            k = math.log(est[j - 1] / est[j - 2]) / math.log(ts[j - 1] / ts[j - 2])
+        if geometric and j >= 1 and est[j - 1] > 0 and (j == 1 or est[j - 2] > 0):
+            k = math.log(est[j - 1] / est[j - 2]) / math.log(ts[j - 1] / ts[j - 2]) if j >= 2 else power
             pred = est[j - 1] * (ts[j] / ts[j - 1]) ** k
-            below[j] = pred - 0.25 * abs(pred - est[j - 1]) - 1e-6 * abs(pred)
+            below[j] = pred - (0.25 if j >= 2 else 1.0) * abs(pred - est[j - 1]) - 1e-6 * abs(pred)
         elif j >= 1:
             below[j] = shift_below(est[j - 1], est[j - 2] if j >= 2 else None, here or abs(est[j - 1]))
         got = None
         if x is not None and here is not None and np.isfinite(below[j]):
-            solve = fam.factor(float(ts[j]), float(below[j]))
+            solve = members.factor_at(j, float(below[j]))
             if solve is not None:
-                got = inverse_iteration(solve, M, x, float(below[j]), SETTLE_ULPS * em.EPS * here, maxit)
+                got = inverse_iteration(solve, members.mass_at(j), x, float(below[j]), SETTLE_ULPS * em.EPS * here,
+                                        maxit)
         if got is not None:
             est[j], x = got
         else:  # the first point, or a failed factor: an eigensolve (polished)
-            member = fam.member(float(ts[j]))
+            member = members.member_at(j)
             try:
                 eig = lowest_inverse(member, first_upper) if j == 0 and first_upper is not None \
                     else lowest_polished(member)

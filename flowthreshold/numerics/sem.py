@@ -110,6 +110,21 @@ def _unit_stiffness(N: int) -> np.ndarray:
 
 
 @lru_cache(maxsize=64)
+def _block_band(N: int) -> tuple[np.ndarray, np.ndarray]:
+    """(W_sub, W_diag) of the degree-N LGL rule: row k the products D_ki D_kj of the
+    element block's sub-diagonal entries (i + d, i) in :func:`_band_index` order, and
+    of its diagonal ones, so that c @ W is D^T diag(c) D's entries (the block of the
+    nodal coefficient c = w p / h, one matrix product for many elements)."""
+    D = rule(N).D
+    d, i = _band_index(N)
+    j = np.arange(N + 1)
+    W_sub, W_diag = D[:, i + d] * D[:, i], D[:, j] * D[:, j]
+    for a in (W_sub, W_diag):
+        a.setflags(write=False)
+    return W_sub, W_diag
+
+
+@lru_cache(maxsize=64)
 def _past_the_end(N: int, m: int) -> np.ndarray:
     """The entries of an (N + 1, m) lower banded array that would point past its last
     row (ab[d, j] with j + d >= m)."""
@@ -181,6 +196,13 @@ def integration_matrix(N: int) -> np.ndarray:
     return Q
 
 
+def element_nodes(edges: np.ndarray, order: int) -> np.ndarray:
+    """(..., E, N+1) coordinates of the degree-``order`` LGL points of every element
+    of the meshes with ``edges`` (..., E + 1) (ascending)."""
+    x = rule(order).x
+    return edges[..., :-1, None] + (0.5 * (edges[..., 1:] - edges[..., :-1]))[..., None] * (x + 1.0)
+
+
 @dataclass(frozen=True)
 class Mesh:
     """Element edges (ascending, finite) and the polynomial degree per element."""
@@ -213,8 +235,7 @@ class Mesh:
 
     def element_nodes(self) -> np.ndarray:
         """(E, N+1) physical coordinates of every element's LGL points."""
-        r = rule(self.order)
-        return self.edges[:-1, None] + self.half[:, None] * (r.x[None, :] + 1.0)
+        return element_nodes(self.edges, self.order)
 
     def field_nodes(self) -> np.ndarray:
         """:meth:`element_nodes` with the two end nodes of each element moved into it
@@ -451,14 +472,7 @@ class Form:
         """The nodal vector(s) ``g`` (full, or rows of free unknowns) with every element's
         polynomial replaced by its interpolant at the degree-``degree`` LGL points
         (:func:`coarsening`): a vector of the degree-``degree`` space on this mesh."""
-        C = coarsening(self.mesh.order, degree)
-        if g.shape[-1] == self.mesh.size:
-            G = np.array(g, float)
-        else:
-            G = np.zeros((*g.shape[:-1], self.mesh.size))
-            G[..., self.free] = g
-        G[..., self.idx] = G[..., self.idx] @ C.T
-        return G if g.shape[-1] == self.mesh.size else G[..., self.free]
+        return _coarsened(g, self.mesh.size, self.free, self.idx, self.mesh.order, degree)
 
     # ---------------------------------------------------------------- quotients
     def parts(self, g: np.ndarray) -> tuple[float, float, float, float, float]:
@@ -483,6 +497,19 @@ class Form:
         c = g[self.idx] @ self.rule.to_legendre.T
         top = float(np.max(np.abs(g))) or 1.0
         return np.max(np.abs(c[:, -2:]), axis=1) / top
+
+
+def _coarsened(g: np.ndarray, n: int, free: np.ndarray, idx: np.ndarray, order: int, degree: int) -> np.ndarray:
+    """:meth:`Form.coarsened` for vectors of ``n`` nodes (full) or rows of the ``free``
+    unknowns, element node numbers ``idx``."""
+    C = coarsening(order, degree)
+    if g.shape[-1] == n:
+        G = np.array(g, float)
+    else:
+        G = np.zeros((*g.shape[:-1], n))
+        G[..., free] = g
+    G[..., idx] = G[..., idx] @ C.T
+    return G if g.shape[-1] == n else G[..., free]
 
 
 class FormFamily:
@@ -534,6 +561,143 @@ class FormFamily:
         if not np.all(wt > 0):
             raise ConvergenceError("an eigenvector has no weight (degenerate discretisation)")
         return (kin + pot + bnd) / wt, (kin + pabs + np.abs(bnd)) / wt
+
+
+    def along(self, t: np.ndarray) -> FamilyMembers:
+        """The members at ``t``, indexed 0..len(t)-1 as a :class:`FormStack`'s."""
+        return FamilyMembers(self, np.asarray(t, float))
+
+
+class FamilyMembers:
+    """A :class:`FormFamily`'s members at given t, seen member by member (index j)
+    the way :class:`FormStack` is: what a continued sweep along the members needs."""
+
+    def __init__(self, family: FormFamily, t: np.ndarray) -> None:
+        self.family, self.t = family, t
+        self.free = family.form.free
+
+    @property
+    def unknowns(self) -> int:
+        return self.family.unknowns
+
+    def mass_at(self, j: int) -> np.ndarray:
+        return self.family.mass
+
+    def factor_at(self, j: int, shift: float):
+        return self.family.factor(float(self.t[j]), shift)
+
+    def member_at(self, j: int) -> Form:
+        return self.family.member(float(self.t[j]))
+
+    def quotients(self, rows: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self.family.quotients(self.t[rows], x)
+
+    def coarsened(self, x: np.ndarray, degree: int) -> np.ndarray:
+        return self.family.form.coarsened(x, degree)
+
+    def grading(self, rows: np.ndarray) -> np.ndarray:
+        return np.full(np.size(rows), self.family.form.mesh.grading())
+
+
+class FormStack:
+    """Forms of one structure -- the same number of elements E >= 2, degree and ends --
+    each on a mesh of its own (``edges`` (S, E + 1)), coefficients ``p``, ``q``, ``r``
+    stacked on :func:`element_nodes` (S, E, N+1) or scalars: one problem at many sizes,
+    each on the mesh a single solve there would use.  Assembly, Rayleigh quotients and
+    coarsening run for the whole stack at once (as :class:`Form`, term by term);
+    member j is factored alone (LAPACK banded Cholesky)."""
+
+    def __init__(self, edges: np.ndarray, order: int, p, q, r, left: End = NATURAL, right: End = NATURAL):
+        edges = np.asarray(edges, float)
+        h = 0.5 * np.diff(edges, axis=1)
+        if edges.ndim != 2 or edges.shape[1] < 3 or not (h > 0).all() or not np.isfinite(edges).all():
+            raise ValueError("stacked mesh edges must be (S, E + 1), E >= 2, finite and strictly increasing")
+        S, E, N = edges.shape[0], edges.shape[1] - 1, order
+        R = rule(N)
+        shape = (S, E, N + 1)
+        for name, val in (("p", p), ("q", q), ("r", r)):
+            if not np.isfinite(val).all():
+                raise ConvergenceError(f"a coefficient ({name}) of the discretised problem is not finite")
+        self.edges, self.order, self.left, self.right = edges, N, left, right
+        self.p, self.q, self.r = (np.broadcast_to(np.asarray(c, float), shape) for c in (p, q, r))
+        self.h = h
+        self.idx = _node_index(E, N)
+        n = E * N + 1
+        self.n = n
+        self.wq = R.w * h[:, :, None]
+        # the blocks' sub-diagonal and diagonal entries (B_sub, B_diag of _block_band)
+        # for every element at once: (w p / h) at the nodes times the products D_ki D_kj
+        W_sub, W_diag = _block_band(N)
+        c = (R.w * self.p / h[:, :, None]).reshape(S * E, N + 1)
+        _, dst, _, _ = _band_gather(E, N)
+        K = np.zeros((S, (N + 1) * n))
+        K[:, dst] = (c @ W_sub).reshape(S, -1)
+        self.qd = self._summed(self.wq * self.q)
+        self.qabs = self._summed(np.abs(self.wq * self.q))
+        self.rd = self._summed(self.wq * self.r)
+        self.bd = np.zeros(n)
+        self.bd[0] += left.robin
+        self.bd[-1] += right.robin
+        K[:, :n] = self._summed((c @ W_diag).reshape(shape)) + self.qd + self.bd
+        start, stop = (1 if left.dirichlet else 0), n - (1 if right.dirichlet else 0)
+        self.free = np.arange(start, stop)
+        ab = K.reshape(S, N + 1, n)[:, :, start:stop].copy()
+        ab[:, _past_the_end(N, stop - start)] = 0.0
+        self.ab = ab
+        self.mass = self.rd[:, start:stop]
+
+    def _summed(self, v: np.ndarray) -> np.ndarray:
+        """(S, E, N+1) element-node values summed onto the (S, n) global nodes."""
+        N = self.order
+        out = np.zeros((v.shape[0], self.n))
+        out[:, self.idx[:, :N]] += v[:, :, :N]  # distinct nodes: each element's first N
+        out[:, self.idx[:, N]] += v[:, :, N]  # and each one's last (the next one's first)
+        return out
+
+    @property
+    def unknowns(self) -> int:
+        return int(self.free.size)
+
+    def __len__(self) -> int:
+        return self.edges.shape[0]
+
+    def mass_at(self, j: int) -> np.ndarray:
+        return self.mass[j]
+
+    def factor_at(self, j: int, shift: float):
+        """r -> (a_j - shift m_j)^-1 r, or None when ``shift`` is not below member j's
+        lowest eigenvalue (its Cholesky factor does not exist)."""
+        ab = self.ab[j].copy()
+        ab[0] -= shift * self.mass[j]
+        return _banded_solver(ab)
+
+    def member_at(self, j: int) -> Form:
+        return Form(Mesh(self.edges[j], self.order), self.p[j], self.q[j], self.r[j], self.left, self.right)
+
+    def quotients(self, rows: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Rayleigh quotients and the sizes of their terms of members ``rows`` for the
+        vectors ``x`` (one row of free unknowns each)."""
+        G = np.zeros((x.shape[0], self.n))
+        G[:, self.free] = x
+        ge = G[:, self.idx]
+        dg = (ge @ rule(self.order).D.T) / self.h[rows][:, :, None]
+        kin = np.sum(self.wq[rows] * self.p[rows] * dg * dg, axis=(1, 2))
+        g2 = G * G
+        pot = np.sum(g2 * self.qd[rows], axis=1)
+        bnd = g2 @ self.bd
+        wt = np.sum(g2 * self.rd[rows], axis=1)
+        pabs = np.sum(g2 * self.qabs[rows], axis=1)
+        if not np.all(wt > 0):
+            raise ConvergenceError("an eigenvector has no weight (degenerate discretisation)")
+        return (kin + pot + bnd) / wt, (kin + pabs + np.abs(bnd)) / wt
+
+    def coarsened(self, x: np.ndarray, degree: int) -> np.ndarray:
+        return _coarsened(x, self.n, self.free, self.idx, self.order, degree)
+
+    def grading(self, rows: np.ndarray) -> np.ndarray:
+        """Each member's domain length over its smallest element."""
+        e = self.edges[rows]
+        return (e[:, -1] - e[:, 0]) / np.min(np.diff(e, axis=1), axis=1)
 
 
 @dataclass(frozen=True)
