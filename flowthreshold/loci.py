@@ -193,10 +193,10 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
                 want = chebfit.needed(c, max(0.5 * tol - chebfit.lebesgue(4 * n) * node_rel, 0.05 * tol) / em.SAFETY)
                 counts = [m for m in counts if m >= min(want, NODES[-1])]
                 continue
-            worst = 0.0
-            for t, direct in zip(pick, nodes(pick), strict=True):
-                interp = math.exp(float(chebfit.evaluate(c, np.array([t]), a, b)[0]) + power * t)
-                worst = max(worst, abs(interp - direct.excess) / direct.excess - direct.error / direct.excess)
+            direct = nodes(pick)
+            interp = np.exp(chebfit.evaluate(c, pick, a, b) + power * pick)
+            worst = max(0.0, max(abs(i - d.excess) / d.excess - d.error / d.excess
+                                 for i, d in zip(interp, direct, strict=True)))
             if worst > est / 3:
                 continue
             break

@@ -209,7 +209,7 @@ def test_stack_members_are_the_forms_on_their_own_meshes(p_const):
     for j in range(3):
         alone = Form(Mesh(edges[j], 9), p if p_const else p[j], (size * x * x)[j], np.exp(-0.3 * x[j]), NATURAL,
                      DIRICHLET)
-        ab = st.ab[j]
+        ab = st.banded_at(j)
         assert np.max(np.abs(ab - alone.banded())) <= 1e-14 * np.max(np.abs(ab))
         assert np.max(np.abs(st.mass_at(j) - alone.mass())) <= 1e-15 * np.max(alone.mass())
         v, sc = alone.quotient(alone.full(X[j]))
@@ -229,6 +229,43 @@ def test_stack_row_is_the_lowest_eigenvalue_of_each_member():
         ref = sla.eigh(member.dense(), np.diag(member.mass()), eigvals_only=True)[0]
         assert row.value[j] == pytest.approx(ref, abs=1e-12 * row.scale[j])
         assert 0 < row.error[j] < 1e-3 * abs(row.value[j])
+
+
+def test_interpolant_at_reproduces_the_piecewise_polynomial_and_is_zero_beyond():
+    from flowthreshold.numerics.sem import interpolant_at
+
+    m = Mesh(np.array([0.0, 0.3, 1.1, 2.0]), 7)
+    f = np.polynomial.Polynomial([0.2, -1.0, 0.4, 0.3, -0.05, 0.01, 0.002, -0.001])  # degree 7: exact per element
+    g = f(m.nodes())
+    x = np.array([0.0, 0.01, 0.3, 0.77, 1.5, 2.0, 2.5])
+    got = interpolant_at(m.edges, 7, g, x)
+    assert np.max(np.abs(got[:-1] - f(x[:-1]))) < 1e-13 and got[-1] == 0.0
+
+
+def test_a_stack_continued_from_another_structure_gives_the_same_eigenvalues(monkeypatch):
+    """The second stack's sweep started from the first's vector carried to its nodes
+    (pencil.start_from), with no eigensolve, gives the values of a sweep started by a
+    bracketed solve."""
+    from flowthreshold.numerics import pencil
+    from flowthreshold.numerics.pencil import start_from
+
+    edges, x, st, p, size = _stack(False)
+    row = stack_row(st, size.ravel(), 6, power=1.0)
+    other_edges = np.array([[0.0, 0.2, 0.6, 1.0, 1.4, 3.0], [0.0, 0.25, 0.7, 1.2, 1.6, 3.2]])  # 5 elements
+    xo = element_nodes(other_edges, 9)
+    so = np.array([0.8, 0.6])[:, None, None]  # below the first stack's sizes: swept downwards
+    other = FormStack(other_edges, 9, 1.0 + 0.2 * xo, so * xo * xo, np.exp(-0.3 * xo), NATURAL, DIRICHLET)
+    start = start_from(st, row, size.ravel(), other)
+    assert start is not None and start.vector.shape == (other.unknowns,)
+    alone = stack_row(other, so.ravel(), 6, power=1.0, first_upper=10.0)
+
+    def no_eigensolve(*args, **kwargs):
+        raise AssertionError("the carried start was not continued")
+
+    monkeypatch.setattr(pencil, "lowest_inverse", no_eigensolve)
+    monkeypatch.setattr(pencil, "lowest_polished", no_eigensolve)
+    carried = stack_row(other, so.ravel(), 6, power=1.0, start=start)
+    assert np.max(np.abs(carried.value - alone.value) / carried.scale) < 1e-13
 
 
 def test_coarsening_is_the_interpolant_at_the_coarse_degree():

@@ -2,6 +2,7 @@
 (tests/data/thresholds.csv, made by make_references.py: the thesis' closed
 forms in mpmath, independent of the package), by every route."""
 
+import numpy as np
 import pytest
 from conftest import THRESHOLDS, Check, material_of, walls_of
 
@@ -91,3 +92,18 @@ def test_a_locus_at_the_table_sizes_is_one_stacked_solve_and_meets_1e12(config, 
         chk((config, bc, row["size"]), p.result.excess, p.result.error_estimate, float(row["excess"]))
     worst, ratio = chk.done()
     assert ratio <= 1 / 3
+
+
+@pytest.mark.parametrize("config", ["annular", "shear-gravity"])
+@pytest.mark.parametrize("bc", ["neumann", "dirichlet"])
+def test_the_spectral_route_meets_1e13_itself_from_tiny_to_large_sizes(config, bc):
+    """No size from 0.01 A to 300 A, for mu_s 1e-3..1 and A 1e-2..10, leaves the spectral
+    route's own estimate above 1e-13 (relative): the threshold is never handed to a
+    slower route for want of resolution (a 3-element mesh at the small sizes, whose
+    mode fills the cut domain, left 1.7e-7)."""
+    cfg = ft.configurations.get(config)
+    walls = cfg.walls(bc=bc)
+    for mat in (ft.DISKS.with_overrides(mu_s=1e-3, A=10.0), ft.DISKS, ft.DISKS.with_overrides(mu_s=1.0, A=0.01)):
+        for size in np.geomspace(0.01, 300.0, 15) * mat.A:
+            r = cfg.spectral(float(size), mat, walls, 1e-12)
+            assert 0 < r.error <= 1e-13 * r.excess, (mat, size, r)

@@ -40,6 +40,7 @@ from ..numerics.pencil import (
     law_row,
     marginal_root,
     stack_row,
+    start_from,
     two_orders,
 )
 from ..numerics.roots import wkb_cuts
@@ -60,10 +61,18 @@ from .base import (
 
 CUT_DECAY = 40.0
 ELEMENTS = 3
-ORDERS = (20, 28)
+ORDERS = (20, 24)
+"""The threshold pencils' degrees: solved at 24, the estimate from the degree-20
+interpolant of that solution (numerics.pencil.coarse_difference), which measures the
+degree-20 error.  A fine degree of 28 gave estimates of the same size (max 4.2e-14
+against 3.9e-14 relative over sizes 0.01..1e5 A, annular and shear-gravity, both
+walls, mu_s 1e-3..1, A 1e-2..10) and the same actual/estimate on every reference
+point (tests/margins.py), on 84 unknowns instead of 72."""
 _MP_DIGITS = 30
 MANY_MIN = 8
-"""Fewer sizes than this are solved one by one (``spectral_many``)."""
+MANY_PASSES = 3
+"""Fewer sizes than MANY_MIN are solved one by one (``spectral_many``), as are those
+whose cut is still too short after MANY_PASSES."""
 GROWTH_ELEMENTS = 4
 """Uniform elements over the cut domain added to the wall-graded ones for phase rows."""
 GROWTH_PASSES = 4
@@ -78,16 +87,21 @@ converging at 30 digits near there (measured: shear-gravity at 1e4 took 68 s,
 both fail from 1e4 to 3e4) -- the route says so at once instead."""
 
 
-def _edges(d: np.ndarray, U: np.ndarray) -> np.ndarray:
+def _edges(d: np.ndarray, U: np.ndarray) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
     """The threshold meshes (:meth:`SemiInfinite.edges`) of rows with Airy lengths ``d``
-    and cuts ``U``, (rows, ELEMENTS + 1): from [0, min(d, U / (ELEMENTS + 1))] growing
-    geometrically to U (one structure for every size: they stack)."""
-    first = np.minimum(d, U / (ELEMENTS + 1))
+    and cuts ``U``, in two structures that each stack: (thin, edges (thin rows,
+    ELEMENTS + 1)) for the rows whose wall layer is thin, d < U / (ELEMENTS + 1),
+    graded geometrically from [0, d] to U, and (the rest, edges (rows, ELEMENTS + 2))
+    ELEMENTS + 1 uniform elements (their mode fills the cut domain, where the potential
+    grows like e^{2u}).  Measured over sizes 0.01..300 A (annular, shear-gravity; both
+    walls; mu_s 1e-3..1, A 1e-2..10): estimates <= 8.5e-14 relative (6 uniform
+    elements: 4.8e-14; 3 uniform: 4e-10; 3 graded from U/4: 1.7e-7)."""
+    thin = d < U / (ELEMENTS + 1)
     t = np.linspace(0.0, 1.0, ELEMENTS)
-    edges = np.zeros((d.size, ELEMENTS + 1))
-    edges[:, 1:] = np.exp(np.log(first)[:, None] + t * np.log(U / first)[:, None])
-    edges[:, -1] = U
-    return edges
+    graded = np.zeros((int(np.count_nonzero(thin)), ELEMENTS + 1))
+    graded[:, 1:] = np.exp(np.log(d[thin])[:, None] + t * np.log(U[thin] / d[thin])[:, None])
+    graded[:, -1] = U[thin]
+    return (np.nonzero(thin)[0], graded), (np.nonzero(~thin)[0], U[~thin][:, None] * np.linspace(0.0, 1.0, ELEMENTS + 2))
 
 
 class SemiInfinite(Configuration):
@@ -134,7 +148,8 @@ class SemiInfinite(Configuration):
         """Elements graded geometrically from the Airy length when the wall layer
         is thin (large sizes); uniform when the mode fills the cut domain (small
         sizes, where the potential grows like e^{2u} towards the cut)."""
-        return _edges(np.array([self.airy_length(size, material)]), np.array([U]))[0]
+        return next(edges[0] for rows, edges in _edges(np.array([self.airy_length(size, material)]), np.array([U]))
+                    if rows.size)
 
     def _cut_edges(self, size: float, material: Material, U: float) -> np.ndarray:
         """:meth:`edges` with every element at most U / GROWTH_ELEMENTS long (the phase
@@ -374,21 +389,41 @@ class SemiInfinite(Configuration):
         left = NATURAL if walls.bc == "neumann" else DIRICHLET
         order = np.argsort(sizes)
         s = sizes[order]
+        todo = np.arange(s.size)
         guess = (1.3 + 2.0 * material.A / s) * self.asymptotic(s, material, walls)  # type: ignore[arg-type]
-        U = self.cut_from(s, material, material.mu_s, material.mu_s + guess)
-        edges = _edges(self.airy_length(s, material), U)  # type: ignore[arg-type]
-        p, q, r = self.coefficients(element_nodes(edges, ORDERS[1]), s[:, None, None], material)
-        try:
-            row = stack_row(FormStack(edges, ORDERS[1], p, q, r, left, DIRICHLET), s, ORDERS[0], self.power,
-                            truncation=math.exp(-2 * CUT_DECAY), first_upper=float(guess[0]))
-        except ConvergenceError:
-            return out
-        e, err = row.value, row.error
-        ok = np.isfinite(e) & (e > 0)
-        cut = np.full(s.size, np.inf)
-        cut[ok] = self.cut_from(s[ok], material, material.mu_s, material.mu_s + e[ok])
-        for k in np.nonzero(ok & (cut <= U))[0]:
-            out[int(order[k])] = Solve(float(e[k]), float(err[k]), "spectral", row.unknowns)
+        for _ in range(MANY_PASSES):
+            U = self.cut_from(s[todo], material, material.mu_s, material.mu_s + guess)
+            again: list[int] = []
+            before: tuple[FormStack, RowValues, np.ndarray] | None = None
+            (thin, graded), (wide, uniform) = _edges(self.airy_length(s[todo], material), U)  # type: ignore[arg-type]
+            # the thin-layer sizes ascending, then the rest descending from the smallest of those
+            for rows, edges in ((thin, graded), (wide[::-1], uniform[::-1])):
+                if rows.size == 0:
+                    continue
+                st = s[todo[rows]]
+                p, q, r = self.coefficients(element_nodes(edges, ORDERS[1]), st[:, None, None], material)
+                stack = FormStack(edges, ORDERS[1], p, q, r, left, DIRICHLET)
+                try:
+                    row = stack_row(stack, st, ORDERS[0], self.power, truncation=math.exp(-2 * CUT_DECAY),
+                                    first_upper=float(guess[rows[0]]),
+                                    start=start_from(*before, stack) if before is not None else None)
+                except ConvergenceError:
+                    continue
+                before = (stack, row, st)
+                e, err = row.value, row.error
+                ok = np.isfinite(e) & (e > 0)
+                cut = np.full(st.size, np.inf)
+                cut[ok] = self.cut_from(st[ok], material, material.mu_s, material.mu_s + e[ok])
+                for k in np.nonzero(ok & (cut <= U[rows]))[0]:
+                    out[int(order[todo[rows[k]]])] = Solve(float(e[k]), float(err[k]), "spectral", row.unknowns)
+                # cut for a smaller excess than found: again, cut for 1.05 times it (as ``spectral``)
+                retry = ok & ~(cut <= U[rows])
+                again += rows[retry].tolist()
+                guess[rows[retry]] = 1.05 * e[retry]
+            if len(again) < MANY_MIN:
+                break
+            keep = np.array(sorted(again))
+            todo, guess = todo[keep], guess[keep]
         return out
 
     def mpmath(self, size: float, material: Material, walls: Walls, rtol: float, dps: int = _MP_DIGITS) -> Solve:

@@ -32,10 +32,11 @@ def coefficients(values: np.ndarray) -> np.ndarray:
 def evaluate(c: np.ndarray, t: np.ndarray, a: float, b: float) -> np.ndarray:
     """The Chebyshev series sum c_k T_k at t in [a, b] (Clenshaw's recurrence)."""
     x = (2.0 * np.asarray(t, float) - (a + b)) / (b - a)
+    x2 = 2.0 * x
     b1 = np.zeros_like(x)
     b2 = np.zeros_like(x)
     for ck in c[:0:-1]:
-        b1, b2 = 2.0 * x * b1 - b2 + ck, b1
+        b1, b2 = x2 * b1 - b2 + ck, b1
     return x * b1 - b2 + c[0]
 
 

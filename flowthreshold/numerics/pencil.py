@@ -74,6 +74,7 @@ class RowValues:
     error: np.ndarray
     scale: np.ndarray
     unknowns: int
+    vectors: np.ndarray | None = None  # the eigenvectors' free unknowns, rows (members_row)
 
 
 def family_row(make: Callable[[Mesh], tuple[Form, np.ndarray]], mesh: Mesh, coarse: int, fine: int,
@@ -93,16 +94,27 @@ def family_row(make: Callable[[Mesh], tuple[Form, np.ndarray]], mesh: Mesh, coar
 
 
 def stack_row(stack: FormStack, sizes: np.ndarray, coarse: int, power: float, truncation: float = 0.0,
-              first_upper: float | None = None) -> RowValues:
-    """The lowest eigenvalue of every member of ``stack`` (one problem at ascending
+              first_upper: float | None = None, start: Start | None = None) -> RowValues:
+    """The lowest eigenvalue of every member of ``stack`` (one problem at monotone
     ``sizes``, each on its own mesh of one structure, the eigenvalue about sizes^``power``),
     continued along the sizes in log-log (:func:`members_row`), error as :func:`family_row`."""
-    return members_row(stack, np.asarray(sizes, float), coarse, truncation, power, first_upper)
+    return members_row(stack, np.asarray(sizes, float), coarse, truncation, power, first_upper, start)
+
+
+def start_from(stack: FormStack, row: RowValues, ts: np.ndarray, then: FormStack) -> Start | None:
+    """Where a sweep of ``then`` picks up from one of ``stack`` (solved at monotone ``ts``
+    as ``row``) backwards from its first member: that member's vector carried to the
+    nodes of ``then``'s first member (:meth:`~.sem.FormStack.carried`), the first two
+    eigenvalues in reverse; None when those two are not both solved."""
+    if ts.size < 2 or row.vectors is None or not np.all(np.isfinite(row.value[:2])):
+        return None
+    return Start(stack.carried(0, row.vectors[0], then, 0), (float(ts[1]), float(ts[0])),
+                 (float(row.value[1]), float(row.value[0])), float(row.scale[0]))
 
 
 def members_row(members: Members, ts: np.ndarray, coarse: int, truncation: float = 0.0, power: float | None = None,
-                first_upper: float | None = None) -> RowValues:
-    """The lowest eigenvalues of ``members`` 0..len(ts)-1 (at ascending parameters ``ts``).
+                first_upper: float | None = None, start: Start | None = None) -> RowValues:
+    """The lowest eigenvalues of ``members`` 0..len(ts)-1 (at monotone parameters ``ts``).
 
     Each eigenpair is continued from the previous member's: inverse iteration from its
     vector with a shift below the extrapolated eigenvalue (the Cholesky factor exists
@@ -115,8 +127,9 @@ def members_row(members: Members, ts: np.ndarray, coarse: int, truncation: float
     value above the first member's lowest eigenvalue of a positive definite row (that
     pair is then bracketed by Cholesky factors, :func:`~.sem.lowest_inverse`, instead
     of an eigensolve).  ``power``: the eigenvalues follow about this power of ts (the
-    extrapolation is in log-log, from the local power after the second member)."""
-    X, below = _sweep(members, ts, power=power, first_upper=first_upper)
+    extrapolation is in log-log, from the local power after the second member).
+    ``start``: the first member is continued from members solved before (:class:`Start`)."""
+    X, below = _sweep(members, ts, power=power, first_upper=first_upper, start=start)
     ok = np.isfinite(X).all(axis=1)
     v, sv, vc = (np.full(ts.size, np.nan) for _ in range(3))
     rows = np.nonzero(ok)[0]
@@ -136,7 +149,7 @@ def members_row(members: Members, ts: np.ndarray, coarse: int, truncation: float
     grading[ok] = members.grading(rows)
     rounding = np.array([em.rounding_quotient(x, members.unknowns, g) for x, g in zip(sv, grading, strict=True)])
     err = np.array([em.estimate(d, r) for d, r in zip(np.abs(vc - v) + truncation * sv, rounding, strict=True)])
-    return RowValues(v, err, sv, members.unknowns)
+    return RowValues(v, err, sv, members.unknowns, X)
 
 
 ROW_ORDERS = ((10, 16), (16, 24))
@@ -164,34 +177,64 @@ def family_row_within(make: Callable[[Mesh], tuple[Form, np.ndarray]], edges: np
     return RowValues(value, error, scale, unknowns)
 
 
+LOGLOG_MARGINS = (0.05, 1.0)
+"""Shifts tried in turn below an eigenvalue extrapolated in log-log from the two
+before (:func:`_sweep` with a power), as fractions of its predicted change from the
+last: measured on 48 annular / shear-gravity size rows (both walls; mu_s 1e-3..1,
+A 1e-2..10; sizes 1e-2..1e6) the extrapolation lay between 0.057 of the change below
+the eigenvalue and 0.001 above it."""
+
+
+@dataclass(frozen=True)
+class Start:
+    """Where a sweep (:func:`_sweep`) picks up from members solved before it: the last
+    vector carried over to the first member's unknowns, the last (up to two)
+    parameters and eigenvalues in the sweep's direction, and the size of the
+    quotient's terms at the last."""
+
+    vector: np.ndarray
+    ts: tuple[float, ...]
+    values: tuple[float, ...]
+    scale: float
+
+
 def _sweep(members: Members, ts: np.ndarray, maxit: int = 40, power: float | None = None,
-           first_upper: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Lowest eigenvectors of the members at ascending ``ts`` (see :func:`members_row`) and
-    the shift each was iterated with (extrapolated from the previous two points, or
-    with ``power`` from the first; -inf after an eigensolve); NaN rows where an
+           first_upper: float | None = None, start: Start | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Lowest eigenvectors of the members at monotone ``ts`` (see :func:`members_row`)
+    and the shift each was iterated with (extrapolated from the previous two points,
+    or with ``power`` from one; -inf after an eigensolve); NaN rows where an
     eigensolve failed."""
     n = ts.size
-    scale: float | None = None
     est = np.empty(n)
     below = np.full(n, -np.inf)
     X = np.empty((n, members.unknowns))
-    x = None
     geometric = power is not None
+    # the trail: the last (up to) two (t, eigenvalue) before member j; the terms' size
+    # known at (ref_value, ref_scale), scaled with sigma on decades when geometric
+    if start is not None:
+        x: np.ndarray | None = start.vector
+        tt, ee = list(start.ts), list(start.values)
+        ref_value, ref_scale = ee[-1], start.scale
+    else:
+        x, tt, ee, ref_value, ref_scale = None, [], [], math.nan, None
     for j in range(n):
-        # the size of the quotient's terms here: the first point's, scaled with sigma on decades
-        here = scale if not (geometric and j >= 1 and scale is not None) else scale * est[j - 1] / est[0]
-        if geometric and j >= 1 and est[j - 1] > 0 and (j == 1 or est[j - 2] > 0):
-            k = math.log(est[j - 1] / est[j - 2]) / math.log(ts[j - 1] / ts[j - 2]) if j >= 2 else power
-            pred = est[j - 1] * (ts[j] / ts[j - 1]) ** k
-            below[j] = pred - (0.25 if j >= 2 else 1.0) * abs(pred - est[j - 1]) - 1e-6 * abs(pred)
-        elif j >= 1:
-            below[j] = shift_below(est[j - 1], est[j - 2] if j >= 2 else None, here or abs(est[j - 1]))
+        here = ref_scale if not (geometric and ee and ref_scale is not None) else ref_scale * ee[-1] / ref_value
+        shifts: tuple[float, ...] = ()
+        if geometric and ee and all(e > 0 for e in ee):
+            k = math.log(ee[-1] / ee[-2]) / math.log(tt[-1] / tt[-2]) if len(ee) >= 2 else power
+            pred = ee[-1] * (ts[j] / tt[-1]) ** k
+            step = abs(pred - ee[-1])
+            shifts = tuple(pred - m * step - 1e-6 * abs(pred) for m in (LOGLOG_MARGINS if len(ee) >= 2 else (1.0,)))
+        elif ee:
+            shifts = (shift_below(ee[-1], ee[-2] if len(ee) >= 2 else None, here or abs(ee[-1])),)
         got = None
-        if x is not None and here is not None and np.isfinite(below[j]):
-            solve = members.factor_at(j, float(below[j]))
-            if solve is not None:
-                got = inverse_iteration(solve, members.mass_at(j), x, float(below[j]), SETTLE_ULPS * em.EPS * here,
-                                        maxit)
+        if x is not None and here is not None:
+            for shift in shifts:
+                solve = members.factor_at(j, shift) if math.isfinite(shift) else None
+                if solve is not None:
+                    below[j] = shift
+                    got = inverse_iteration(solve, members.mass_at(j), x, shift, SETTLE_ULPS * em.EPS * here, maxit)
+                    break
         if got is not None:
             est[j], x = got
         else:  # the first point, or a failed factor: an eigensolve (polished)
@@ -201,10 +244,13 @@ def _sweep(members: Members, ts: np.ndarray, maxit: int = 40, power: float | Non
                     else lowest_polished(member)
             except ConvergenceError:
                 est[j], X[j], below[j] = np.nan, np.nan, np.inf  # a NaN row: left to the caller's fallback
+                x, tt, ee = None, [], []
                 continue
             est[j], x, below[j] = eig.value, eig.vector[member.free], -np.inf
-            scale = eig.scale if scale is None else scale
+            if ref_scale is None:
+                ref_value, ref_scale = eig.value, eig.scale
         X[j] = x
+        tt, ee = [*tt[-1:], float(ts[j])], [*ee[-1:], float(est[j])]
     return X, below
 
 

@@ -110,6 +110,23 @@ def _unit_stiffness(N: int) -> np.ndarray:
 
 
 @lru_cache(maxsize=64)
+def _free_band_gather(E: int, N: int, start: int, stop: int) -> tuple[np.ndarray, np.ndarray]:
+    """For E elements of degree N with the free nodes start:stop: (take, put) taking the
+    elements' sub-diagonal entries (E blocks in :func:`_band_index` order, flat) to the
+    lower banded storage (N+1, stop - start) of the free nodes, flat; the entries of a
+    removed node or past the last free row are left out."""
+    d, i = _band_index(N)
+    m = stop - start
+    col = (np.arange(E)[:, None] * N + i).ravel() - start  # the entry (row col + d, column col), free numbering
+    dd = np.tile(d, E)
+    keep = (col >= 0) & (col + dd < m)
+    take, put = np.nonzero(keep)[0], (dd * m + col)[keep]
+    for a in (take, put):
+        a.setflags(write=False)
+    return take, put
+
+
+@lru_cache(maxsize=64)
 def _block_band(N: int) -> tuple[np.ndarray, np.ndarray]:
     """(W_sub, W_diag) of the degree-N LGL rule: row k the products D_ki D_kj of the
     element block's sub-diagonal entries (i + d, i) in :func:`_band_index` order, and
@@ -298,6 +315,22 @@ class Mesh:
             return self
         mids = 0.5 * (self.edges[which] + self.edges[which + 1])
         return Mesh(np.sort(np.concatenate([self.edges, mids])), self.order)
+
+
+def interpolant_at(edges: np.ndarray, order: int, g: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """The piecewise degree-``order`` interpolant of the nodal values ``g`` (full, on the
+    mesh with ``edges``) at the points ``x`` (through each element's Legendre
+    coefficients); 0 beyond the last edge (a decayed mode), the first element's
+    polynomial before the first."""
+    R = rule(order)
+    x = np.asarray(x, float)
+    E = edges.size - 1
+    el = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, E - 1)
+    xi = np.clip((2.0 * x - (edges[el] + edges[el + 1])) / (edges[el + 1] - edges[el]), -1.0, 1.0)
+    C = g[_node_index(E, order)] @ R.to_legendre.T  # (E, N+1) Legendre coefficients
+    out = np.sum(C[el].T * _legendre(order, xi), axis=0)
+    out[x > edges[-1]] = 0.0
+    return out
 
 
 def geometric_edges(first: float, last: float, ratio: float = 4.0) -> np.ndarray:
@@ -625,25 +658,22 @@ class FormStack:
         n = E * N + 1
         self.n = n
         self.wq = R.w * h[:, :, None]
-        # the blocks' sub-diagonal and diagonal entries (B_sub, B_diag of _block_band)
-        # for every element at once: (w p / h) at the nodes times the products D_ki D_kj
+        # the blocks' sub-diagonal and diagonal entries (_block_band) for every element
+        # at once: (w p / h) at the nodes times the products D_ki D_kj; a member's banded
+        # matrix is scattered from them when it is factored (no (S, N+1, n) array)
         W_sub, W_diag = _block_band(N)
         c = (R.w * self.p / h[:, :, None]).reshape(S * E, N + 1)
-        _, dst, _, _ = _band_gather(E, N)
-        K = np.zeros((S, (N + 1) * n))
-        K[:, dst] = (c @ W_sub).reshape(S, -1)
+        start, stop = (1 if left.dirichlet else 0), n - (1 if right.dirichlet else 0)
+        self.free = np.arange(start, stop)
+        self._take, self._put = _free_band_gather(E, N, start, stop)
+        self._sub = (c @ W_sub).reshape(S, -1)
         self.qd = self._summed(self.wq * self.q)
         self.qabs = self._summed(np.abs(self.wq * self.q))
         self.rd = self._summed(self.wq * self.r)
         self.bd = np.zeros(n)
         self.bd[0] += left.robin
         self.bd[-1] += right.robin
-        K[:, :n] = self._summed((c @ W_diag).reshape(shape)) + self.qd + self.bd
-        start, stop = (1 if left.dirichlet else 0), n - (1 if right.dirichlet else 0)
-        self.free = np.arange(start, stop)
-        ab = K.reshape(S, N + 1, n)[:, :, start:stop].copy()
-        ab[:, _past_the_end(N, stop - start)] = 0.0
-        self.ab = ab
+        self._diag = (self._summed((c @ W_diag).reshape(shape)) + self.qd + self.bd)[:, start:stop]
         self.mass = self.rd[:, start:stop]
 
     def _summed(self, v: np.ndarray) -> np.ndarray:
@@ -664,12 +694,31 @@ class FormStack:
     def mass_at(self, j: int) -> np.ndarray:
         return self.mass[j]
 
+    def banded_at(self, j: int, shift: float = 0.0) -> np.ndarray:
+        """Member j's a - shift m in LAPACK lower banded storage (as :meth:`Form.banded`)."""
+        m = self.free.size
+        ab = np.zeros((self.order + 1) * m)
+        ab[self._put] = self._sub[j, self._take]
+        ab[:m] = self._diag[j] - shift * self.mass[j]
+        return ab.reshape(self.order + 1, m)
+
     def factor_at(self, j: int, shift: float):
         """r -> (a_j - shift m_j)^-1 r, or None when ``shift`` is not below member j's
         lowest eigenvalue (its Cholesky factor does not exist)."""
-        ab = self.ab[j].copy()
-        ab[0] -= shift * self.mass[j]
-        return _banded_solver(ab)
+        return _banded_solver(self.banded_at(j, shift))
+
+    def nodes_at(self, j: int) -> np.ndarray:
+        """Member j's node coordinates (all n, ascending)."""
+        out = np.empty(self.n)
+        out[self.idx] = element_nodes(self.edges[j], self.order)
+        return out
+
+    def carried(self, j: int, x: np.ndarray, other: FormStack, k: int) -> np.ndarray:
+        """Member j's vector ``x`` (free unknowns) as free unknowns of ``other``'s member k:
+        its interpolant at that member's nodes (:func:`interpolant_at`)."""
+        g = np.zeros(self.n)
+        g[self.free] = x
+        return interpolant_at(self.edges[j], self.order, g, other.nodes_at(k))[other.free]
 
     def member_at(self, j: int) -> Form:
         return Form(Mesh(self.edges[j], self.order), self.p[j], self.q[j], self.r[j], self.left, self.right)
