@@ -97,11 +97,17 @@ def _edges(d: np.ndarray, U: np.ndarray) -> tuple[tuple[np.ndarray, np.ndarray],
     walls; mu_s 1e-3..1, A 1e-2..10): estimates <= 8.5e-14 relative (6 uniform
     elements: 4.8e-14; 3 uniform: 4e-10; 3 graded from U/4: 1.7e-7)."""
     thin = d < U / (ELEMENTS + 1)
-    t = np.linspace(0.0, 1.0, ELEMENTS)
-    graded = np.zeros((int(np.count_nonzero(thin)), ELEMENTS + 1))
-    graded[:, 1:] = np.exp(np.log(d[thin])[:, None] + t * np.log(U[thin] / d[thin])[:, None])
-    graded[:, -1] = U[thin]
-    return (np.nonzero(thin)[0], graded), (np.nonzero(~thin)[0], U[~thin][:, None] * np.linspace(0.0, 1.0, ELEMENTS + 2))
+    rows, rest = np.nonzero(thin)[0], np.nonzero(~thin)[0]
+    graded = np.zeros((rows.size, ELEMENTS + 1))
+    if rows.size:
+        dt, Ut = d[rows], U[rows]
+        graded[:, 1:] = np.exp(np.log(dt)[:, None] + _GRADED * np.log(Ut / dt)[:, None])
+        graded[:, -1] = Ut
+    return (rows, graded), (rest, U[rest][:, None] * _UNIFORM)
+
+
+_GRADED = np.linspace(0.0, 1.0, ELEMENTS)
+_UNIFORM = np.linspace(0.0, 1.0, ELEMENTS + 2)
 
 
 class SemiInfinite(Configuration):

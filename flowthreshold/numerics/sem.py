@@ -289,7 +289,7 @@ class Mesh:
 
     def grading(self) -> float:
         """Domain length over the smallest element."""
-        return float((self.edges[-1] - self.edges[0]) / np.min(np.diff(self.edges)))
+        return float((self.edges[-1] - self.edges[0]) / (2.0 * np.min(self.half)))
 
     def with_order(self, order: int) -> Mesh:
         if order == self.order:
@@ -659,14 +659,15 @@ class FormStack:
         self.n = n
         self.wq = R.w * h[:, :, None]
         # the blocks' sub-diagonal and diagonal entries (_block_band) for every element
-        # at once: (w p / h) at the nodes times the products D_ki D_kj; a member's banded
-        # matrix is scattered from them when it is factored (no (S, N+1, n) array)
+        # at once: (w p / h) at the nodes times the products D_ki D_kj, scattered to the
+        # members' banded storage of the free nodes (flat)
         W_sub, W_diag = _block_band(N)
         c = (R.w * self.p / h[:, :, None]).reshape(S * E, N + 1)
         start, stop = (1 if left.dirichlet else 0), n - (1 if right.dirichlet else 0)
         self.free = np.arange(start, stop)
-        self._take, self._put = _free_band_gather(E, N, start, stop)
-        self._sub = (c @ W_sub).reshape(S, -1)
+        take, put = _free_band_gather(E, N, start, stop)
+        self._ab = np.zeros((S, (N + 1) * (stop - start)))  # flat, the main diagonal (the first row) 0
+        self._ab[:, put] = (c @ W_sub).reshape(S, -1)[:, take]
         self.qd = self._summed(self.wq * self.q)
         self.qabs = self._summed(np.abs(self.wq * self.q))
         self.rd = self._summed(self.wq * self.r)
@@ -697,8 +698,7 @@ class FormStack:
     def banded_at(self, j: int, shift: float = 0.0) -> np.ndarray:
         """Member j's a - shift m in LAPACK lower banded storage (as :meth:`Form.banded`)."""
         m = self.free.size
-        ab = np.zeros((self.order + 1) * m)
-        ab[self._put] = self._sub[j, self._take]
+        ab = self._ab[j].copy()
         ab[:m] = self._diag[j] - shift * self.mass[j]
         return ab.reshape(self.order + 1, m)
 
