@@ -383,10 +383,12 @@ class SemiInfinite(Configuration):
     def spectral_many(self, sizes: np.ndarray, material: Material, walls: Walls) -> list[Solve | None]:
         """``spectral`` at many sizes at once: each size on the mesh and at the degrees
         ``spectral`` would use there (cut for a guessed excess), the meshes of one
-        structure stacked (sem.FormStack: the thin-layer sizes graded, the rest
-        uniform) and the lowest eigenpair continued across the ascending sizes in
-        log-log (numerics.pencil.stack_row).  Each size keeps its own estimate, and its
-        own cut is checked for the excess found; None marks a size left to
+        structure stacked (sem.FormStack) and the lowest eigenpair continued from size
+        to size in log-log (numerics.pencil.stack_row): the thin-layer sizes (graded
+        meshes) upwards, then the others (uniform meshes) downwards from the smallest
+        of those, its vector carried to their nodes (pencil.start_from).  Each size
+        keeps its own estimate, and its own cut is checked for the excess found (cut
+        again for 1.05 times it, up to MANY_PASSES); None marks a size left to
         ``spectral``."""
         sizes = np.asarray(sizes, float)
         out: list[Solve | None] = [None] * sizes.size
