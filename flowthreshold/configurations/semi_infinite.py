@@ -154,8 +154,13 @@ class SemiInfinite(Configuration):
         """Elements graded geometrically from the Airy length when the wall layer
         is thin (large sizes); uniform when the mode fills the cut domain (small
         sizes, where the potential grows like e^{2u} towards the cut)."""
-        return next(edges[0] for rows, edges in _edges(np.array([self.airy_length(size, material)]), np.array([U]))
-                    if rows.size)
+        d = self.airy_length(size, material)
+        if d < U / (ELEMENTS + 1):  # as _edges, for one size
+            edges = np.zeros(ELEMENTS + 1)
+            edges[1:] = np.exp(math.log(d) + _GRADED * math.log(U / d))
+            edges[-1] = U
+            return edges
+        return U * _UNIFORM
 
     def _cut_edges(self, size: float, material: Material, U: float) -> np.ndarray:
         """:meth:`edges` with every element at most U / GROWTH_ELEMENTS long (the phase
