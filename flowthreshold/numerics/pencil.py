@@ -347,15 +347,23 @@ def _sigma_at(make: MakeAt, mesh: Mesh, e: float, near: Eigen | None, root: Eige
     return eig, slope, frm
 
 
+COARSE_SETTLED = 1e-8
+""":func:`coarse_root` returns the Newton update without evaluating it once a step is
+below this fraction of the root and below the square root of it times the step
+before (quadratic convergence: the next step would be ~1e-16 of the root)."""
+
+
 def coarse_root(make: MakeAt, mesh: Mesh, e: float, top: float, top_margin: float,
                 root: Eigen | None = None, continued: bool = False) -> tuple[float, Eigen]:
     """Newton's method for sigma(e) = 0 on ``mesh`` (sigma decreasing in e), kept in
     its bracket [0, top); ConvergenceError when it heads within ``top_margin`` of
     ``top`` (no root there, or one this mesh cannot resolve) or does not settle.
-    Returns (root, the eigenpair there).  ``continued``: e was extrapolated from the
-    roots of neighbouring sizes (so sigma(e) is near 0, START_NEAR_ZERO)."""
+    Returns (root, the eigenpair at it or at the last iterate, within COARSE_SETTLED
+    of it).  ``continued``: e was extrapolated from the roots of neighbouring sizes (so
+    sigma(e) is near 0, START_NEAR_ZERO)."""
     lo, hi = 0.0, top
     near = None
+    last = math.inf
     for _ in range(60):
         eig, slope, _ = _sigma_at(make, mesh, e, near, root, START_NEAR_ZERO if continued and near is None else None)
         if eig.value > 0:
@@ -369,6 +377,9 @@ def coarse_root(make: MakeAt, mesh: Mesh, e: float, top: float, top_margin: floa
         if abs(step) <= 4 * em.EPS * e:
             return e, eig
         new = e + step
+        if abs(step) <= COARSE_SETTLED * e and abs(step) <= COARSE_SETTLED ** 0.5 * last and lo < new < hi:
+            return new, eig  # converging quadratically: the step after this one is ~1e-16 e
+        last = abs(step)
         if not lo < new < hi:
             new = 0.5 * (lo + hi) if math.isfinite(hi) else 2.0 * e
         if math.isfinite(top) and new > (1.0 - top_margin) * top:
