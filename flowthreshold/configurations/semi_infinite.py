@@ -11,11 +11,14 @@ symmetric-definite threshold pencil
 whose smallest eigenvalue is the excess e = mu_w - mu_s (the ground state, by
 Sturm-Liouville theory), on [0, U] with U where the WKB decay exponent of the
 mode reaches CUT_DECAY = 40 (the cut moves the eigenvalue by ~exp(-80)), with
-elements graded from the Airy length at the wall, at two polynomial degrees
-(errormodel: the finer value, SAFETY * (difference + rounding)).
+elements graded from the Airy length at the wall (uniform ones when the mode
+fills the cut), solved at degree 24 with the estimate from the eigenvector's
+degree-20 interpolant (numerics.pencil.coarse_difference; errormodel: SAFETY *
+(difference + rounding)).
 
 The same pencil gives three more routes: ``spectral_many`` (many sizes at once:
-divided by P^2 it is one family in tau = (size/A)^2 on one mesh), ``growth_rates``
+each on its own mesh, the meshes stacked and the eigenpair continued from size to
+size), ``growth_rates``
 (a phase-grid row: the family in the excess with the weight w = r / f, since a
 growth rate lambda shifts mu_s to mu_s + lambda) and ``spectral_law`` (a law not
 affine in mu: Newton's method on the growth rate).  The cuts of the linear law
