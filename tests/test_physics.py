@@ -206,3 +206,44 @@ def test_chute_characteristic_slope_is_the_derivative(neumann):
     assert np.allclose(F, _G(e, s, 0.272, neumann)[0], rtol=0, atol=0)
     assert np.allclose(terms, _G(e, s, 0.272, neumann)[1], rtol=0, atol=0)
     assert np.all(np.abs(dF / fd - 1) < 1e-7)
+
+
+@pytest.mark.parametrize("bc", ["neumann", "dirichlet"])
+def test_chute_root_log_slope_is_the_derivative_of_the_threshold(bc):
+    """The vectorised chute locus starts Newton's method from a cubic Hermite
+    interpolant of its anchors' roots with their slopes d log e/d log W, by implicit
+    differentiation of eq. 3.19; against a central difference of closed-form roots."""
+    from flowthreshold.configurations.chute import _hermite, _log_slope
+
+    cfg = ft.configurations.get("chute")
+    walls = cfg.walls(bc=bc)
+    W = np.array([0.7, 5.0, 60.0, 900.0, 2e4])
+    h = 1e-5
+    e, ep, em_ = (np.array([cfg.closed(float(w), ft.DISKS, walls, 1e-13).excess for w in W * f])
+                  for f in (1.0, 1.0 + h, 1.0 - h))
+    fd = (np.log(ep) - np.log(em_)) / (np.log1p(h) - np.log1p(-h))
+    slope = _log_slope(e, W / ft.DISKS.A, ft.DISKS.mu_s, bc == "neumann")
+    assert np.all(np.abs(slope / fd - 1) < 1e-7)
+    # the interpolant reproduces a cubic and its slopes exactly
+    X = np.array([0.0, 0.7, 1.5, 2.0])
+    p = np.polynomial.Polynomial([0.3, -1.0, 0.25, 0.4])
+    x = np.linspace(0.0, 2.0, 41)
+    assert np.max(np.abs(_hermite(x, X, p(X), p.deriv()(X)) - p(x))) < 1e-14
+
+
+@pytest.mark.parametrize("bc", ["neumann", "dirichlet"])
+def test_chute_vectorised_roots_agree_with_the_scalar_closed_form(bc):
+    """closed_many (anchors, Hermite start, Newton's method for all widths at once,
+    updates below 1e-10 kept with their modelled error) against the scalar route's
+    Brent root of the same function, width by width, over 0.1..1e6 A."""
+    cfg = ft.configurations.get("chute")
+    walls = cfg.walls(bc=bc)
+    rng = np.random.default_rng(11)
+    for mu_s, A in ((1e-3, 5.0), (0.272, 0.9), (1.0, 2e-3)):
+        mat = ft.DISKS.with_overrides(mu_s=mu_s, A=A)
+        W = np.sort(A * 10 ** rng.uniform(-1, 6, 30))
+        many = cfg.closed_many(W, mat, walls)
+        for w, r in zip(W, many, strict=True):
+            assert r is not None, (mat, w)
+            c = cfg.closed(float(w), mat, walls, 1e-13)
+            assert abs(r.excess - c.excess) <= r.error / 3 + c.error, (mat, w, r, c)

@@ -59,10 +59,10 @@ def _G(e, s, mu_s: float, neumann: bool):
     return value, terms
 
 
-def _G_slope(e, s, mu_s: float, neumann: bool):
-    """_G (value, size of its terms) and its derivative in e: with c = (2 mu_w/s)^(2/3), s0 = mu_s/c, s1 = -e/c,
-    r0 = Ai'(s0)/Bi'(s0), Ai'' = x Ai, Bi'' = x Bi and the Wronskian 1/pi,
-    dr0/ds0 = s0/(pi Bi'(s0)^2), ds0/de = -(2/3) s0/mu_w, ds1/de = -(1 - (2/3) e/mu_w)/c."""
+def _airy_parts(e, s, mu_s: float):
+    """The pieces of _G: with c = (2 mu_w/s)^(2/3), s0 = mu_s/c, s1 = -e/c: r0 = Ai'(s0)/Bi'(s0)
+    and dr0/ds0 = s0/(pi Bi'(s0)^2) (Ai'' = x Ai, Bi'' = x Bi, the Wronskian 1/pi), both
+    scaled so that they underflow to 0 rather than overflow, and Ai, Ai', Bi, Bi' at s1."""
     from scipy.special import airy, airye
 
     e = np.asarray(e, float)
@@ -76,14 +76,48 @@ def _G_slope(e, s, mu_s: float, neumann: bool):
         _, eaip0, _, ebip0 = airye(np.where(small, s0, 1.0))
         damp = np.exp(-np.where(small, expo, 0.0))
         r0 = np.where(small, (eaip0 / ebip0) * damp, 0.0)
-        dr0 = np.where(small, s0 * damp / (math.pi * ebip0 * ebip0), 0.0) * (-(2.0 / 3.0) * s0 / mu_w)
-    ai1, aip1, bi1, bip1 = airy(s1)
+        dr0 = np.where(small, s0 * damp / (math.pi * ebip0 * ebip0), 0.0)
+    return e, mu_w, c, s0, s1, r0, dr0, airy(s1)
+
+
+def _G_slope(e, s, mu_s: float, neumann: bool):
+    """_G (value, size of its terms) and its derivative in e (:func:`_airy_parts`;
+    ds0/de = -(2/3) s0/mu_w, ds1/de = -(1 - (2/3) e/mu_w)/c)."""
+    e, mu_w, c, s0, s1, r0, dr0, (ai1, aip1, bi1, bip1) = _airy_parts(e, s, mu_s)
+    dr0 = dr0 * (-(2.0 / 3.0) * s0 / mu_w)
     ds1 = -(1.0 - (2.0 / 3.0) * e / mu_w) / c
     if neumann:
         t1, t2, slope = r0 * bip1, aip1, dr0 * bip1 + (r0 * s1 * bi1 - s1 * ai1) * ds1
     else:
         t1, t2, slope = r0 * bi1, ai1, dr0 * bi1 + (r0 * bip1 - aip1) * ds1
     return t1 - t2, np.abs(t1) + np.abs(t2), slope
+
+
+def _log_slope(e, s, mu_s: float, neumann: bool):
+    """d log e / d log W along the root e(s) of _G (implicit differentiation, -s G_s /
+    (e G_e)): ds0/ds = (2/3) s0/s, ds1/ds = (2/3) s1/s at fixed e."""
+    e, mu_w, c, s0, s1, r0, dr0, (ai1, aip1, bi1, bip1) = _airy_parts(e, s, mu_s)
+    de0, ds0 = -(2.0 / 3.0) * s0 / mu_w, (2.0 / 3.0) * s0 / s
+    de1, ds1 = -(1.0 - (2.0 / 3.0) * e / mu_w) / c, (2.0 / 3.0) * s1 / s
+    if neumann:  # G = r0 Bi'(s1) - Ai'(s1)
+        g0, g1 = dr0 * bip1, r0 * s1 * bi1 - s1 * ai1
+    else:  # G = r0 Bi(s1) - Ai(s1)
+        g0, g1 = dr0 * bi1, r0 * bip1 - aip1
+    with np.errstate(all="ignore"):
+        return -s * (g0 * ds0 + g1 * ds1) / (e * (g0 * de0 + g1 * de1))
+
+
+def _hermite(x: np.ndarray, X: np.ndarray, Y: np.ndarray, dY: np.ndarray) -> np.ndarray:
+    """The piecewise cubic Hermite interpolant of values Y and slopes dY at the
+    ascending X, at x (clamped to [X[0], X[-1]]); linear where a slope is not finite."""
+    k = np.clip(np.searchsorted(X, x, side="right") - 1, 0, X.size - 2)
+    h = X[k + 1] - X[k]
+    t = np.clip((x - X[k]) / h, 0.0, 1.0)
+    d0 = np.where(np.isfinite(dY[k]), dY[k], (Y[k + 1] - Y[k]) / h)
+    d1 = np.where(np.isfinite(dY[k + 1]), dY[k + 1], (Y[k + 1] - Y[k]) / h)
+    t2, t3 = t * t, t * t * t
+    return ((2 * t3 - 3 * t2 + 1) * Y[k] + (t3 - 2 * t2 + t) * h * d0 + (-2 * t3 + 3 * t2) * Y[k + 1]
+            + (t3 - t2) * h * d1)
 
 
 @dataclass(frozen=True)
@@ -102,12 +136,19 @@ class NewtonRoots:
     proven: np.ndarray
 
 
+NEWTON_MODEL_SAFETY = 100.0
+"""The factor on the quadratic model (step/prev^2) step^2 of the error of a Newton
+update kept unevaluated (:func:`_newton_many`)."""
+
+
 def _newton_many(e, lo, hi, flo, s, mu_s: float, neumann: bool, maxiter: int = 60) -> NewtonRoots:
     """Newton's method on _G for every element at once, each kept in its bracket
     [lo, hi] (only the sign of flo = _G(lo) is used; bisection when a step leaves it).
-    An element stops at a step below 4 eps of the iterate, or at the rounding floor of
-    _G: once steps are below 1e-10 of it, when a step no longer halves, or when the
-    bracket is within 16 eps."""
+    An element stops at a step below 4 eps of the iterate, at a step below 1e-10 of it
+    and 1e-3 of the step before (the update then kept, its width the quadratic model
+    of its error times NEWTON_MODEL_SAFETY), or at the rounding floor of _G: once
+    steps are below 1e-10 of it, when a step no longer halves, or when the bracket is
+    within 16 eps."""
     e, lo, hi = (np.array(v, float) for v in (e, lo, hi))
     out, width, terms, slope = (np.full(e.size, np.nan) for _ in range(4))
     proven = np.zeros(e.size, bool)
@@ -129,10 +170,16 @@ def _newton_many(e, lo, hi, flo, s, mu_s: float, neumann: bool, maxiter: int = 6
             new = x - F / dF
         inside = np.isfinite(new) & (new >= lo[live]) & (new <= hi[live])
         floor = inside & (step <= 1e-10 * np.abs(x)) & (step > 0.5 * prev[live])
+        # converging quadratically (a step below 1e-10 of the iterate and 1e-3 of the
+        # one before): the update is kept unevaluated, its error ~ (step/prev^2) step^2
+        settled = inside & (step <= 1e-10 * np.abs(x)) & (step <= 1e-3 * prev[live])
         tight = hi[live] - lo[live] <= 16 * em.EPS * np.abs(x)  # the bracket itself at the rounding floor
-        stepped = (F == 0) | (inside & (step <= 4 * em.EPS * np.abs(x))) | floor
+        stepped = (F == 0) | (inside & (step <= 4 * em.EPS * np.abs(x))) | floor | settled
         done = stepped | tight
         new = np.where(F == 0, x, np.where(inside, new, 0.5 * (lo[live] + hi[live])))
+        with np.errstate(all="ignore"):
+            step = np.where(settled & ~(step <= 4 * em.EPS * np.abs(x)),
+                            NEWTON_MODEL_SAFETY * step * (step / prev[live]) ** 2, step)
         step = np.where(F == 0, 0.0, np.where(tight & ~inside, hi[live] - lo[live], step))
         e[live] = new
         prev[live] = np.where(inside, step, np.inf)
@@ -281,8 +328,9 @@ class Chute(Configuration):
         else:
             fa, fb = np.split(_G(np.concatenate([a, b]), np.concatenate([s, s]), mu_s, neu)[0], 2)
             idx = np.nonzero(np.isfinite(fa) & np.isfinite(fb) & (np.signbit(fa) != np.signbit(fb)))[0]
-        # Newton from the anchors' roots interpolated in log-log, inside the bracket
-        guess = np.exp(np.interp(np.log(W[idx]), np.log(A), np.log(ea)))
+        # Newton from the anchors' roots interpolated in log-log (cubic Hermite, with the
+        # roots' own slopes d log e/d log W), inside the bracket
+        guess = np.exp(_hermite(np.log(W[idx]), np.log(A), np.log(ea), _log_slope(ea, A / material.A, mu_s, neu)))
         guess = np.clip(guess, a[idx], b[idx])
         got = _newton_many(guess, a[idx], b[idx], fa[idx], s[idx], mu_s, neu)
         err = self._error(got.root, got.width, s[idx], mu_s, neu, got.terms, got.slope)
