@@ -97,13 +97,16 @@ def test_a_locus_at_the_table_sizes_is_one_stacked_solve_and_meets_1e12(config, 
 @pytest.mark.parametrize("config", ["annular", "shear-gravity"])
 @pytest.mark.parametrize("bc", ["neumann", "dirichlet"])
 def test_the_spectral_route_meets_1e13_itself_from_tiny_to_large_sizes(config, bc):
-    """No size from 0.01 A to 300 A, for mu_s 1e-3..1 and A 1e-2..10, leaves the spectral
-    route's own estimate above 1e-13 (relative): the threshold is never handed to a
-    slower route for want of resolution (a 3-element mesh at the small sizes, whose
-    mode fills the cut domain, left 1.7e-7)."""
+    """No size from 1e-4 A (the smallest allowed) to 300 A, for mu_s 1e-4..10 and A
+    1e-6..1e3, leaves the spectral route's own estimate above 1e-13 (relative): the
+    threshold is never handed to a slower route for want of resolution (a 3-element
+    mesh at the small sizes, whose mode fills the cut domain, left 1.7e-7, a fixed 4
+    uniform elements 7e-10 at 1e-4 A)."""
     cfg = ft.configurations.get(config)
     walls = cfg.walls(bc=bc)
-    for mat in (ft.DISKS.with_overrides(mu_s=1e-3, A=10.0), ft.DISKS, ft.DISKS.with_overrides(mu_s=1.0, A=0.01)):
-        for size in np.geomspace(0.01, 300.0, 15) * mat.A:
-            r = cfg.spectral(float(size), mat, walls, 1e-12)
-            assert 0 < r.error <= 1e-13 * r.excess, (mat, size, r)
+    for mu_s in (1e-4, 0.272, 10.0):
+        for A in (1e-6, 1e3):
+            mat = ft.DISKS.with_overrides(mu_s=mu_s, A=A)
+            for size in np.geomspace(1e-4, 300.0, 15) * A:
+                r = cfg.spectral(float(size), mat, walls, 1e-12)
+                assert 0 < r.error <= 1e-13 * r.excess, (mat, size, r)

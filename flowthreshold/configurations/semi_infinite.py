@@ -94,11 +94,9 @@ def _edges(d: np.ndarray, U: np.ndarray) -> tuple[tuple[np.ndarray, np.ndarray],
     """The threshold meshes (:meth:`SemiInfinite.edges`) of rows with Airy lengths ``d``
     and cuts ``U``, in two structures that each stack: (thin, edges (thin rows,
     ELEMENTS + 1)) for the rows whose wall layer is thin, d < U / (ELEMENTS + 1),
-    graded geometrically from [0, d] to U, and (the rest, edges (rows, ELEMENTS + 2))
-    ELEMENTS + 1 uniform elements (their mode fills the cut domain, where the potential
-    grows like e^{2u}).  Measured over sizes 0.01..300 A (annular, shear-gravity; both
-    walls; mu_s 1e-3..1, A 1e-2..10): estimates <= 8.5e-14 relative (6 uniform
-    elements: 4.8e-14; 3 uniform: 4e-10; 3 graded from U/4: 1.7e-7)."""
+    graded geometrically from [0, d] to U, and (the rest, edges (rows, k + 1)) k
+    uniform elements (their mode fills the cut domain), k from UNIFORM_LENGTH and the
+    largest of their cuts (3 graded elements from U / 4 there left 1.7e-7)."""
     thin = d < U / (ELEMENTS + 1)
     rows, rest = np.nonzero(thin)[0], np.nonzero(~thin)[0]
     graded = np.zeros((rows.size, ELEMENTS + 1))
@@ -106,11 +104,22 @@ def _edges(d: np.ndarray, U: np.ndarray) -> tuple[tuple[np.ndarray, np.ndarray],
         dt, Ut = d[rows], U[rows]
         graded[:, 1:] = np.exp(np.log(dt)[:, None] + _GRADED * np.log(Ut / dt)[:, None])
         graded[:, -1] = Ut
-    return (rows, graded), (rest, U[rest][:, None] * _UNIFORM)
+    k = _uniform_elements(float(np.max(U[rest]))) if rest.size else 1
+    return (rows, graded), (rest, U[rest][:, None] * np.linspace(0.0, 1.0, k + 1))
 
 
 _GRADED = np.linspace(0.0, 1.0, ELEMENTS)
-_UNIFORM = np.linspace(0.0, 1.0, ELEMENTS + 2)
+UNIFORM_LENGTH = 2.5
+"""The longest uniform element (in u) of a threshold mesh whose mode fills the cut
+domain: the potential grows like e^{2u} (annular) or e^u towards the cut, so the
+elements must not grow with it.  Measured over sizes 1e-4..300 A (annular,
+shear-gravity; both walls; mu_s 1e-4..10, A 1e-6..1e3; 1,800 thresholds):
+estimates <= 5.4e-14 relative with max(ELEMENTS + 1, U / 2.5) elements; a fixed 4
+left 7e-10 at the smallest sizes (U ~ 20), a fixed 6 9e-13."""
+
+
+def _uniform_elements(U: float) -> int:
+    return max(ELEMENTS + 1, math.ceil(U / UNIFORM_LENGTH))
 
 
 class SemiInfinite(Configuration):
@@ -163,7 +172,7 @@ class SemiInfinite(Configuration):
             edges[1:] = np.exp(math.log(d) + _GRADED * math.log(U / d))
             edges[-1] = U
             return edges
-        return U * _UNIFORM
+        return np.linspace(0.0, U, _uniform_elements(U) + 1)
 
     def _cut_edges(self, size: float, material: Material, U: float) -> np.ndarray:
         """:meth:`edges` with every element at most U / GROWTH_ELEMENTS long (the phase
