@@ -99,16 +99,26 @@ def _edges(d: np.ndarray, U: np.ndarray) -> tuple[tuple[np.ndarray, np.ndarray],
     largest of their cuts (3 graded elements from U / 4 there left 1.7e-7)."""
     thin = d < U / (ELEMENTS + 1)
     rows, rest = np.nonzero(thin)[0], np.nonzero(~thin)[0]
-    graded = np.zeros((rows.size, ELEMENTS + 1))
-    if rows.size:
-        dt, Ut = d[rows], U[rows]
-        graded[:, 1:] = np.exp(np.log(dt)[:, None] + _GRADED * np.log(Ut / dt)[:, None])
-        graded[:, -1] = Ut
     k = _uniform_elements(float(np.max(U[rest]))) if rest.size else 1
-    return (rows, graded), (rest, U[rest][:, None] * np.linspace(0.0, 1.0, k + 1))
+    return (rows, _graded(d[rows], U[rows])), (rest, _uniform(U[rest], k))
 
 
 _GRADED = np.linspace(0.0, 1.0, ELEMENTS)
+
+
+def _graded(d, U) -> np.ndarray:
+    """Edges (..., ELEMENTS + 1): [0, d], then growing geometrically to U."""
+    edges = np.zeros((*np.shape(d), ELEMENTS + 1))
+    edges[..., 1:] = np.exp(np.log(d)[..., None] + _GRADED * np.log(U / d)[..., None])
+    edges[..., -1] = U
+    return edges
+
+
+def _uniform(U, k: int) -> np.ndarray:
+    """Edges (..., k + 1) of k uniform elements on [0, U]."""
+    return np.multiply.outer(U, np.linspace(0.0, 1.0, k + 1))
+
+
 UNIFORM_LENGTH = 2.5
 """The longest uniform element (in u) of a threshold mesh whose mode fills the cut
 domain: the potential grows like e^{2u} (annular) or e^u towards the cut, so the
@@ -167,12 +177,7 @@ class SemiInfinite(Configuration):
         is thin (large sizes); uniform when the mode fills the cut domain (small
         sizes, where the potential grows like e^{2u} towards the cut)."""
         d = self.airy_length(size, material)
-        if d < U / (ELEMENTS + 1):  # as _edges, for one size
-            edges = np.zeros(ELEMENTS + 1)
-            edges[1:] = np.exp(math.log(d) + _GRADED * math.log(U / d))
-            edges[-1] = U
-            return edges
-        return np.linspace(0.0, U, _uniform_elements(U) + 1)
+        return _graded(d, U) if d < U / (ELEMENTS + 1) else _uniform(U, _uniform_elements(U))  # as _edges
 
     def _cut_edges(self, size: float, material: Material, U: float) -> np.ndarray:
         """:meth:`edges` with every element at most U / GROWTH_ELEMENTS long (the phase

@@ -289,7 +289,7 @@ class Mesh:
 
     def grading(self) -> float:
         """Domain length over the smallest element."""
-        return float((self.edges[-1] - self.edges[0]) / (2.0 * np.min(self.half)))
+        return float(_grading(self.edges, self.half))
 
     def with_order(self, order: int) -> Mesh:
         if order == self.order:
@@ -510,19 +510,14 @@ class Form:
     # ---------------------------------------------------------------- quotients
     def parts(self, g: np.ndarray) -> tuple[float, float, float, float, float]:
         """(kinetic, potential, boundary, weight, |potential|) of the full nodal vector g."""
-        ge = g[self.idx]
-        dg = (ge @ self.rule.D.T) / self.h[:, None]
-        kin = float(np.sum(self.wq * self.p * dg * dg))
-        g2 = g * g
-        return kin, float(self.qd @ g2), float(self.bd @ g2), float(self.rd @ g2), float(self.qabs @ g2)
+        kin, pot, bnd, wt, pabs = _terms(g, self.idx, self.rule.D, self.h, self.wq, self.p, self.qd, self.qabs,
+                                         self.bd, self.rd)
+        return float(kin), float(pot), float(bnd), float(wt), float(pabs)
 
     def quotient(self, g: np.ndarray) -> tuple[float, float]:
         """Rayleigh quotient a(g, g)/m(g, g) and the size of its terms
         (|kinetic| + |potential| + |boundary|)/m, the scale of its rounding."""
-        kin, pot, bnd, wt, pabs = self.parts(g)
-        if not wt > 0:
-            raise ConvergenceError("the eigenvector has no weight (degenerate discretisation)")
-        return (kin + pot + bnd) / wt, (kin + pabs + abs(bnd)) / wt
+        return _ratios(*self.parts(g))
 
     def tails(self, g: np.ndarray) -> np.ndarray:
         """Per element, the size of the two highest Legendre coefficients of g
@@ -530,6 +525,36 @@ class Form:
         c = g[self.idx] @ self.rule.to_legendre.T
         top = float(np.max(np.abs(g))) or 1.0
         return np.max(np.abs(c[:, -2:]), axis=1) / top
+
+
+def _terms(G, idx, D, h, wq, p, qd, qabs, bd, rd):
+    """(kinetic, potential, boundary, weight, |potential|) of the nodal vector(s) G
+    (..., n): element node numbers ``idx``, differentiation matrix ``D``, half-widths
+    ``h`` (..., E), quadrature weights ``wq`` and ``p`` (..., E, N+1), the assembled
+    potential, |potential| and weight diagonals (..., n) and the boundary terms (n)."""
+    ge = G[..., idx]
+    dg = (ge @ D.T) / h[..., None]
+    g2 = G * G
+    return np.sum(wq * p * dg * dg, axis=(-2, -1)), _dot(g2, qd), g2 @ bd, _dot(g2, rd), _dot(g2, qabs)
+
+
+def _dot(a: np.ndarray, b: np.ndarray):
+    """The dot product over the last axis, broadcast over the others (a scalar for vectors)."""
+    return a @ b if a.ndim == 1 else (a[..., None, :] @ b[..., :, None])[..., 0, 0]
+
+
+def _ratios(kin, pot, bnd, wt, pabs):
+    """(Rayleigh quotient, size of its terms) from :func:`_terms`; ConvergenceError
+    for a vector without weight."""
+    if not (wt > 0 if np.ndim(wt) == 0 else np.all(wt > 0)):
+        raise ConvergenceError("the eigenvector has no weight (degenerate discretisation)")
+    return (kin + pot + bnd) / wt, (kin + pabs + abs(bnd)) / wt
+
+
+def _grading(edges: np.ndarray, half: np.ndarray):
+    """Domain length over the smallest element, of the mesh(es) with ``edges`` (..., E + 1)
+    and element half-widths ``half`` (..., E)."""
+    return (edges[..., -1] - edges[..., 0]) / (2.0 * np.min(half, axis=-1))
 
 
 def _coarsened(g: np.ndarray, n: int, free: np.ndarray, idx: np.ndarray, order: int, degree: int) -> np.ndarray:
@@ -591,10 +616,7 @@ class FormFamily:
         bnd = g2 @ f.bd
         wt = g2 @ f.rd
         pabs = np.sum(np.abs(f.wq * (f.q[None] - t[:, None, None] * self.b[None])) * ge * ge, axis=(1, 2))
-        if not np.all(wt > 0):
-            raise ConvergenceError("an eigenvector has no weight (degenerate discretisation)")
-        return (kin + pot + bnd) / wt, (kin + pabs + np.abs(bnd)) / wt
-
+        return _ratios(kin, pot, bnd, wt, pabs)
 
     def along(self, t: np.ndarray) -> FamilyMembers:
         """The members at ``t``, indexed 0..len(t)-1 as a :class:`FormStack`'s."""
@@ -728,25 +750,15 @@ class FormStack:
         vectors ``x`` (one row of free unknowns each)."""
         G = np.zeros((x.shape[0], self.n))
         G[:, self.free] = x
-        ge = G[:, self.idx]
-        dg = (ge @ rule(self.order).D.T) / self.h[rows][:, :, None]
-        kin = np.sum(self.wq[rows] * self.p[rows] * dg * dg, axis=(1, 2))
-        g2 = G * G
-        pot = np.sum(g2 * self.qd[rows], axis=1)
-        bnd = g2 @ self.bd
-        wt = np.sum(g2 * self.rd[rows], axis=1)
-        pabs = np.sum(g2 * self.qabs[rows], axis=1)
-        if not np.all(wt > 0):
-            raise ConvergenceError("an eigenvector has no weight (degenerate discretisation)")
-        return (kin + pot + bnd) / wt, (kin + pabs + np.abs(bnd)) / wt
+        return _ratios(*_terms(G, self.idx, rule(self.order).D, self.h[rows], self.wq[rows], self.p[rows],
+                               self.qd[rows], self.qabs[rows], self.bd, self.rd[rows]))
 
     def coarsened(self, x: np.ndarray, degree: int) -> np.ndarray:
         return _coarsened(x, self.n, self.free, self.idx, self.order, degree)
 
     def grading(self, rows: np.ndarray) -> np.ndarray:
         """Each member's domain length over its smallest element."""
-        e = self.edges[rows]
-        return (e[:, -1] - e[:, 0]) / np.min(np.diff(e, axis=1), axis=1)
+        return _grading(self.edges[rows], self.h[rows])
 
 
 @dataclass(frozen=True)
