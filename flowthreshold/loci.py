@@ -157,16 +157,23 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
             cache[t] = solve(cfg, math.exp(t), material, walls, "auto", node_tol)
         return cache[t]
 
-    many = routes[0].many
+    many, refine = routes[0].many, routes[0].refine
 
-    def nodes(ts: np.ndarray) -> list:
+    def nodes(ts: np.ndarray, guide: np.ndarray | None = None) -> list:
         """The nodes not yet solved, at once by the first route's vectorised form
-        where it has one (its values meeting node_tol are kept), the rest one by one."""
+        where it has one (its values meeting node_tol are kept), the rest one by one;
+        by its ``refine`` from the interpolant with coefficients ``guide`` where both
+        are given."""
         todo = [float(t) for t in ts if float(t) not in cache]
-        if many is not None and len(todo) > 1:
-            for t, sv in zip(todo, many(np.exp(np.array(todo)), material, walls), strict=True):
-                if sv is not None and sv.excess > 0 and em.meets(sv.error, sv.excess, node_tol):
-                    cache[t] = sv
+        got = []
+        if refine is not None and guide is not None and todo:
+            tt = np.array(todo)
+            got = refine(np.exp(tt), np.exp(chebfit.evaluate(guide, tt, a, b) + power * tt), material, walls)
+        elif many is not None and len(todo) > 1:
+            got = many(np.exp(np.array(todo)), material, walls)
+        for t, sv in zip(todo, got, strict=False):
+            if sv is not None and sv.excess > 0 and em.meets(sv.error, sv.excess, node_tol):
+                cache[t] = sv
         return [node(float(t)) for t in ts]
 
     def worth(n: int) -> bool:  # the nodes and checks cost less than the points themselves
@@ -174,14 +181,18 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
 
     first = next(n for width, n in routes[0].node_start if b - a <= width)
     counts = [n for n in NODES if n >= first and worth(n)]
+    guide = None  # the coefficients of the last count that fell short: starts for the next
     try:
         while counts:
             n = counts.pop(0)
             ts = chebfit.nodes(n, a, b)
-            # the checks between the nodes (midpoints of CHECKS gaps), solved with them
+            # the checks between the nodes (midpoints of CHECKS gaps): solved with them by
+            # a vectorised route; by a Newton route (refine) only once the estimate
+            # meets the tolerance, from the interpolant under test (the start only speeds
+            # each solve, which is bracketed and estimated on its own)
             mids = 0.5 * (ts[1:] + ts[:-1])
             pick = mids[np.linspace(0, mids.size - 1, CHECKS).round().astype(int)]
-            sv = nodes(np.concatenate([ts, pick]))[:n]
+            sv = nodes(ts if refine is not None else np.concatenate([ts, pick]), guide)[:n]
             e = np.array([v.excess for v in sv])
             if not np.all(e > 0):
                 return None
@@ -192,12 +203,14 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
                 # skip the counts that the coefficients' decay says fall short
                 want = chebfit.needed(c, max(0.5 * tol - chebfit.lebesgue(4 * n) * node_rel, 0.05 * tol) / em.SAFETY)
                 counts = [m for m in counts if m >= min(want, NODES[-1])]
+                guide = c
                 continue
-            direct = nodes(pick)
+            direct = nodes(pick, c)
             interp = np.exp(chebfit.evaluate(c, pick, a, b) + power * pick)
             worst = max(0.0, max(abs(i - d.excess) / d.excess - d.error / d.excess
                                  for i, d in zip(interp, direct, strict=True)))
             if worst > est / 3:
+                guide = c
                 continue
             break
         else:

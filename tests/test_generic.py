@@ -426,10 +426,27 @@ def test_a_smaller_system_is_more_stable_at_every_mu_wall(config, material):
 @pytest.mark.parametrize("config", ["shear-gravity", "annular", "chute"])
 def test_a_jop_locus_from_continued_solves_agrees_with_the_generic_solver(config):
     """A glass-bead locus: its nodes solved in a row, each Newton started from the
-    roots before it (configurations.base.continued), interpolated in log(size);
-    against the generic solver at sizes between the nodes."""
+    roots before it (configurations.base.continued), those added when the node count
+    doubles and the checks from the coarser interpolant (base.started), interpolated
+    in log(size); against the generic solver at sizes between the nodes."""
     L = ft.locus(config, np.geomspace(1.0, 200.0, 200), ft.GLASS_BEADS)
     assert "chebyshev interpolation" in L.route
     for k in (7, 61, 130, 199):
         g = ft.threshold(config, float(L.sizes[k]), ft.GLASS_BEADS, method="eigen", rtol=1e-11)
         assert abs(L.excess[k] - g.excess) <= L.error_estimates[k] / 3 + g.error_estimate
+
+
+@pytest.mark.parametrize("config", ["shear-gravity", "annular", "chute"])
+def test_a_jop_solve_from_a_start_agrees_with_one_from_scratch(config):
+    """The any-law route from a start excess (a locus's neighbours or interpolant):
+    within 1e-8 (an interpolant), and 3e-3 above and below it (beyond the CUT_AHEAD
+    the domain is cut for, so the root's own cut is taken), the same threshold as
+    from the route's own guess, within the two estimates."""
+    cfg = ft.configurations.get(config)
+    walls = cfg.walls()
+    for size in (1.0, 7.0, 60.0, 200.0):
+        ref = cfg.spectral_law(size, ft.GLASS_BEADS, walls, 0.0)
+        for rel in (-3e-3, -1e-8, 1e-8, 3e-3):
+            got = cfg.spectral_law(size, ft.GLASS_BEADS, walls, 0.0, start=ref.excess * (1.0 + rel))
+            assert abs(got.excess - ref.excess) <= got.error + ref.error
+            assert 0.0 < got.error <= 1e-12 * got.excess

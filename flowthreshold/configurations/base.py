@@ -70,11 +70,15 @@ class Route:
     how many points (``interpolate_from``: a vectorised form whose cost hardly grows
     with the points is faster than 33-129 nodes below that), and at how many nodes
     the interpolation starts for a range of a given width (``node_start``:
-    (largest width of the log(size) range, node count), in order)."""
+    (largest width of the log(size) range, node count), in order).  ``refine(sizes,
+    starts, material, walls)``, a Newton route's ``many`` from a start excess given
+    for each size (the interpolant of the nodes already solved, when an interpolated
+    locus adds nodes: see :func:`started`)."""
 
     method: str
     solve: Callable[[float, Material, Walls, float], Solve]
     many: Callable[[np.ndarray, Material, Walls], list] | None = None
+    refine: Callable[[np.ndarray, np.ndarray, Material, Walls], list] | None = None
     interpolate: bool = False
     interpolate_from: int = 0
     node_start: tuple[tuple[float, int], ...] = ((3.0, 17), (7.0, 25), (math.inf, 33))
@@ -389,3 +393,22 @@ def continued(solve: Callable[..., Solve]) -> Callable[[np.ndarray, Material, Wa
         return out
 
     return many
+
+
+def started(solve: Callable[..., Solve]) -> Callable[[np.ndarray, np.ndarray, Material, Walls], list]:
+    """A ``Route.refine`` for a Newton route: ``solve(size, material, walls, rtol,
+    start=e0)`` at every size from the excess ``starts`` gives for it (an interpolant
+    of solved sizes, accurate to ~1e-8 where a locus adds nodes, against ~1e-3 for the
+    extrapolation of :func:`continued`: Newton then takes a coarse step or two fewer).
+    As there, the start only speeds the solve; None where the route fails."""
+
+    def refine(sizes: np.ndarray, starts: np.ndarray, material: Material, walls: Walls) -> list:
+        out: list = []
+        for size, e0 in zip(np.asarray(sizes, float).tolist(), np.asarray(starts, float).tolist(), strict=True):
+            try:
+                out.append(solve(size, material, walls, 0.0, start=e0))
+            except ConvergenceError:
+                out.append(None)
+        return out
+
+    return refine

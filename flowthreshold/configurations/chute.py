@@ -35,7 +35,7 @@ from ..numerics import roots
 from ..numerics.pencil import LAW_ORDERS, LAW_TOP, coarse_root, family_row_within, law_row, marginal_root
 from ..numerics.sem import DIRICHLET, NATURAL, Form, Mesh, geometric_edges, graded_into
 from ..numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1, mp_root
-from .base import LAW_NODE_START, Configuration, Route, Solve, Walls, continued, eigen_route, law_forms
+from .base import LAW_NODE_START, Configuration, Route, Solve, Walls, continued, eigen_route, law_forms, started
 
 _RATIO = 1.3
 _MP_DIGITS = 30
@@ -475,7 +475,8 @@ class Chute(Configuration):
 
     def routes(self, material: Material, walls: Walls) -> tuple[Route, ...]:
         if not material.law.affine:
-            return (Route("spectral", self.spectral_law, continued(self.spectral_law), interpolate=True,
+            return (Route("spectral", self.spectral_law, continued(self.spectral_law), started(self.spectral_law),
+                          interpolate=True,
                           node_start=LAW_NODE_START),
                     eigen_route(self))
         # closed_many costs 4.6 ms at 200 widths and 10.5 ms at 1000 (129 nodes over 1..1e5: 9.2 ms)

@@ -60,9 +60,15 @@ from .base import (
     eigen_route,
     law_forms,
     law_source,
+    started,
 )
 
 CUT_DECAY = 40.0
+CUT_AHEAD = 1e-3
+"""The any-law route from a start excess e0 (a locus's neighbouring sizes) cuts the
+domain and grades the wall for (1 + CUT_AHEAD) e0: both hold for every root up to that
+(the cut grows and the law's wall layer thins as the excess grows), so the root's own
+cut is needed only beyond it (log-log starts are within ~1e-3, interpolated ones ~1e-8)."""
 ELEMENTS = 3
 ORDERS = (20, 24)
 """The threshold pencils' degrees: solved at 24, the estimate from the degree-20
@@ -380,16 +386,21 @@ class SemiInfinite(Configuration):
         linear = self.asymptotic(size, material, walls)
         if start is not None and 0.0 < start < top:
             e = start
+            made_for = min(e * (1.0 + CUT_AHEAD), 0.5 * (e + top))
         else:
             e = min(law.excess_for_source(linear), 0.5 * top) if math.isfinite(top) else linear
-        U = 1.05 * cut(e)
+            made_for = e
+        U = 1.05 * cut(made_for)
         root = None
         try:
             for _ in range(6):  # the cut and the wall grading for the root found
                 edges = self._cut_edges(size, material, U)
-                mesh = Mesh(graded_into(edges, 0.5 * layer(e)), LAW_ORDERS[0])
-                graded_for = layer(e)
+                graded_for = layer(made_for)
+                mesh = Mesh(graded_into(edges, 0.5 * graded_for), LAW_ORDERS[0])
                 e, root = coarse_root(make, mesh, e, top, LAW_TOP, root, continued=start is not None and root is None)
+                if e <= made_for:  # the cut grows and the layer thins with e: both made for more
+                    break
+                made_for = e
                 need = 1.05 * cut(e)
                 if need <= U and layer(e) >= 0.5 * graded_for:
                     break
@@ -474,7 +485,8 @@ class SemiInfinite(Configuration):
         if walls.outer is not None:
             return (eigen_route(self),)
         if not material.law.affine:
-            return (Route("spectral", self.spectral_law, continued(self.spectral_law), interpolate=True,
+            return (Route("spectral", self.spectral_law, continued(self.spectral_law), started(self.spectral_law),
+                          interpolate=True,
                           node_start=LAW_NODE_START),
                     eigen_route(self))
         return (Route("spectral", self.spectral, self.spectral_many, interpolate=True), Route("mpmath", self.mpmath),
