@@ -47,27 +47,32 @@ def locus(configuration: str | Configuration, sizes: Sequence[float] | np.ndarra
     walls = walls_for(cfg, material, bc, surface, outer_radius, depth, float(np.max(grid)) if outer_radius else None)
     method = checks.choice("method", method, METHODS)
     tol = checks.rtol(rtol) if rtol is not None else default_rtol(cfg, material, walls, method)
-    arrays = _interpolated(cfg, grid, material, walls, method, tol)
+    # where a smaller system is more stable: below a size proven to have no threshold
+    # (growth rate negative up to mu_max) there is none either
+    inherit = cfg.stabler_when_smaller(walls)
+    proof: list[tuple[float, str]] = []  # the largest size proven so, and the proof's words
+    arrays = _interpolated(cfg, grid, material, walls, method, tol, proof if inherit else None)
     if arrays is not None:
         return _at_once(cfg, walls, material, arrays, f"chebyshev interpolation in log(size), {arrays.resolution} "
                         "nodes", progress)
-    batch = _batch(cfg, grid, material, walls, method, tol)
+    never, why = proof[0] if proof else (None, "")
+    batch: list = [None] * grid.size
+    above = np.nonzero(grid > never)[0] if never is not None else np.arange(grid.size)
+    for i, b in zip(above.tolist(), _batch(cfg, grid[above], material, walls, method, tol), strict=True):
+        batch[i] = b
     if batch and all(b is not None for b in batch):
         return _at_once(cfg, walls, material, LocusArrays(grid, np.array([b.excess for b in batch]),
                                                           np.array([b.error for b in batch]), batch[0].method,
                                                           batch[0].resolution), "vectorised", progress)
     route_name = "vectorised" if any(b is not None for b in batch) else "per-point"
     points: list[LocusPoint | None] = [None] * grid.size
-    # largest size first where a smaller system is more stable: below a size proven to
-    # have no threshold (growth rate negative up to mu_max) there is none either
-    inherit = cfg.stabler_when_smaller(walls)
-    never: float | None = None  # the largest size proven so, and the proof's words
-    why = ""
     for done, i in enumerate(np.argsort(-grid, kind="stable").tolist() if inherit else range(grid.size)):
         s = float(grid[i])
         sv = batch[i]
         r = None if sv is None else result(cfg, s, material, walls, sv)
-        if r is None and never is not None and s < never:
+        if r is None and never is not None and s == never:  # proven at an interpolation node
+            points[i] = LocusPoint(s, None, why)
+        elif r is None and never is not None and s < never:
             points[i] = LocusPoint(s, None, f"no threshold: none at {cfg.size_symbol}/d = {never:g} ({why}), and "
                                    "a smaller system is more stable at every mu_wall")
         elif r is None:
@@ -77,7 +82,8 @@ def locus(configuration: str | Configuration, sizes: Sequence[float] | np.ndarra
                 if isinstance(exc, InputError):
                     raise
                 points[i] = LocusPoint(s, None, _reason(exc))
-                if inherit and never is None and isinstance(exc, NoThresholdError) and exc.reason == "never":
+                if inherit and (never is None or s > never) and isinstance(exc, NoThresholdError) and \
+                        exc.reason == "never":
                     never, why = s, _reason(exc)
         if r is not None:
             points[i] = LocusPoint(s, r)
@@ -129,14 +135,17 @@ CHECKS = 4
 
 
 def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, walls, method: str,
-                  tol: float) -> LocusArrays | None:
+                  tol: float, proof: list[tuple[float, str]] | None = None) -> LocusArrays | None:
     """The locus from solves at Chebyshev nodes in t = log(size), interpolating
     y(t) = log(excess) - power t (smooth, and flat at large sizes, where the excess
     follows size^power).  Per point: relative error estimate = SAFETY x (the
     coefficient tail + the largest node error x the Lebesgue constant); checked
     against direct solves at CHECKS points between nodes (the node count doubles
     while they disagree beyond the estimate).  None when it does not apply or fails:
-    the per-point route takes over."""
+    the per-point route takes over.  ``proof`` (a smaller system is more stable): the
+    nodes a route leaves are solved from the largest down, and the first found
+    without a threshold below mu_max is put there as (size, the reason), for the
+    per-point route to give the smaller sizes."""
     from .numerics import chebfit
 
     routes = cfg.routes(material, walls)
@@ -154,7 +163,12 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
 
     def node(t: float):
         if t not in cache:
-            cache[t] = solve(cfg, math.exp(t), material, walls, "auto", node_tol)
+            try:
+                cache[t] = solve(cfg, math.exp(t), material, walls, "auto", node_tol)
+            except NoThresholdError as exc:
+                if proof is not None and exc.reason == "never":
+                    proof.append((math.exp(t), _reason(exc)))
+                raise
         return cache[t]
 
     many, refine = routes[0].many, routes[0].refine
@@ -174,6 +188,8 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
         for t, sv in zip(todo, got, strict=False):
             if sv is not None and sv.excess > 0 and em.meets(sv.error, sv.excess, node_tol):
                 cache[t] = sv
+        for t in sorted(todo, reverse=proof is not None):  # the rest one by one, largest first
+            node(t)
         return [node(float(t)) for t in ts]
 
     def worth(n: int) -> bool:  # the nodes and checks cost less than the points themselves

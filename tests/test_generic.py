@@ -450,3 +450,51 @@ def test_a_jop_solve_from_a_start_agrees_with_one_from_scratch(config):
             got = cfg.spectral_law(size, ft.GLASS_BEADS, walls, 0.0, start=ref.excess * (1.0 + rel))
             assert abs(got.excess - ref.excess) <= got.error + ref.error
             assert 0.0 < got.error <= 1e-12 * got.excess
+
+
+def test_no_threshold_is_proved_from_the_far_end_of_the_bracket(monkeypatch):
+    """monotone_threshold: a growth rate negative at the start is evaluated at the far
+    end next; negative there (with its error), it is negative on the whole bracket (it
+    increases with the excess), so the proof takes two evaluations, not a walk up to
+    mu_2 (10 for this case before)."""
+    from flowthreshold.stability import threshold as th
+
+    calls = []
+    real = th._lam
+
+    def counted(family, p, *args, **kwargs):
+        calls.append(p)
+        return real(family, p, *args, **kwargs)
+
+    monkeypatch.setattr(th, "_lam", counted)
+    with pytest.raises(NoThresholdError) as info:
+        ft.threshold("shear-gravity", 2.0, ft.GLASS_BEADS, bc="dirichlet")
+    top = ft.GLASS_BEADS.law.mu_2 - ft.GLASS_BEADS.mu_s
+    assert len(calls) == 2 and calls[1] == pytest.approx(top * (1 - 1e-9), rel=1e-15)
+    assert info.value.reason == "never"
+
+
+def test_a_locus_proves_no_threshold_at_most_twice(monkeypatch):
+    """A 200-point Dirichlet chute locus of glass beads, none below W ~ 9.5 d: the
+    interpolation's nodes the route leaves are solved from the largest down, the first
+    without a threshold is proved once and the sizes below it inherit the verdict;
+    the per-point pass proves it once more at the largest such size of the grid (was
+    one proof at the smallest node, useless to the others, plus one)."""
+    from flowthreshold.configurations import base
+
+    proofs = []
+    real = base.eigen_solve
+
+    def counted(cfg, size, material, walls, rtol):
+        if not material.law.affine:
+            proofs.append(size)
+        return real(cfg, size, material, walls, rtol)
+
+    monkeypatch.setattr(base, "eigen_solve", counted)
+    L = ft.locus("chute", np.geomspace(4.0, 400.0, 200), ft.GLASS_BEADS, bc="dirichlet")
+    bad = [p for p in L.points if p.result is None]
+    edge = max(p.size for p in bad)
+    assert len(proofs) <= 2 and max(proofs) == edge and 8.5 < edge < 10.0
+    assert min(proofs) > 0.75 * edge  # a node next to the edge, not the smallest one (4.0)
+    assert all("no threshold" in p.status for p in bad)
+    assert all(p.result is not None and p.result.excess > 0 for p in L.points if p.size > edge)

@@ -316,7 +316,9 @@ def eigen_solve(cfg: Configuration, size: float, material: Material, walls: Wall
     """The ``eigen`` route of every configuration: the generic stability solver on
     the configuration's own mu-field.  A law affine in mu gives the pencil in the
     excess; otherwise (Jop) lambda(e) = 0 is root-found (it increases with e),
-    started from the linear-law threshold mapped through the law."""
+    started from the linear-law threshold mapped through the law (by the
+    configuration's first linear route: it is only the start, the root is the
+    generic solver's own)."""
     from ..stability.threshold import monotone_threshold, pencil_threshold
 
     if cfg.no_size_effect(walls):
@@ -329,7 +331,10 @@ def eigen_solve(cfg: Configuration, size: float, material: Material, walls: Wall
         from ..materials import LinearLaw
 
         linear = Material(material.name, material.A, LinearLaw(material.mu_s, material.b))
-        E = eigen_solve(cfg, size, linear, walls, 1e-6).excess
+        try:
+            E = cfg.routes(linear, walls)[0].solve(size, linear, walls, 1e-6).excess
+        except ConvergenceError:
+            E = eigen_solve(cfg, size, linear, walls, 1e-6).excess
         top = material.law.mu_max - material.mu_s
         r = monotone_threshold(fam, (0.0, top * (1.0 - 1e-9)), material.law.excess_for_source(E), rtol)
     return Solve(r.threshold, r.error_estimate, "eigen", r.resolution)

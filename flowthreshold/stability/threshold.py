@@ -355,6 +355,12 @@ def _refine(family: Family, lo: float, hi: float, flo: float, fhi: float, rtol: 
     return float(p_star), float(error), float(slope), res
 
 
+PROBE_RTOL = 1e-3
+""":func:`monotone_threshold` evaluates the growth rate at the far end of its bracket to
+this tolerance (a sign: measured on the glass-bead annulus at R = 0.3 d, 0.4 s against
+7.6 s and no convergence at 1e-6)."""
+
+
 def monotone_threshold(family: Family, bracket: tuple[float, float], start: float,
                        rtol: float = 1e-10) -> ParameterThreshold:
     """The threshold of a family whose growth rate increases with p, from a
@@ -375,6 +381,17 @@ def monotone_threshold(family: Family, bracket: tuple[float, float], start: floa
     a, fa, b, fb = None, None, None, None
     if lam < 0:
         a, fa = p, lam
+        # the far end first, for its sign only (PROBE_RTOL: a field stiff near hi, a Jop
+        # source near mu_2, costs seconds at 1e-6): negative there, lambda is negative
+        # on the whole bracket (it increases)
+        try:
+            lq, lerr, _, _ = _lam(family, hi, PROBE_RTOL)
+        except (ConvergenceError, InputError):
+            lq, lerr = math.nan, math.nan
+        if lq + lerr < 0:
+            raise NoThresholdError(f"the growth rate stays negative up to {family.name}={hi:.6g} "
+                                   f"(lambda = {lq:.4g} there): no threshold in the law's range",
+                                   "never", lq, hi)
         # up towards hi, the remaining distance shrinking tenfold a step (the field may be stiff
         # near hi: a Jop source near mu_2), until the growth rate turns positive or hi is reached
         q = p
