@@ -129,8 +129,12 @@ def plateau(configuration: str | Configuration, sizes: Sequence[float] | np.ndar
 INTERPOLATE_MIN = 40
 """Loci of at least this many points (over more than 1 % in size) are interpolated
 when the configuration's first route asks for it (Route.interpolate)."""
-NODES = (17, 25, 33, 65, 129)
-"""Node counts tried in turn, from the route's Route.node_start for the range."""
+NODES = (17, 25, 33, 49, 65, 97, 129)
+"""Node counts, from the route's Route.node_start for the range; after a count that
+falls short, the one with the fewest nodes not yet solved among those the
+coefficients' decay says suffice (chebfit.needed), the larger of two that cost the
+same: the points of n nodes are among those of 2n - 1, so 25 -> 49 costs 24 more
+solves (as 25 -> 33) where 33 -> 65 costs 32."""
 CHECKS = 4
 
 
@@ -218,7 +222,8 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
             if est > 0.5 * tol:
                 # skip the counts that the coefficients' decay says fall short
                 want = chebfit.needed(c, max(0.5 * tol - chebfit.lebesgue(4 * n) * node_rel, 0.05 * tol) / em.SAFETY)
-                counts = [m for m in counts if m >= min(want, NODES[-1])]
+                counts = sorted((m for m in counts if m >= min(want, NODES[-1])),
+                                key=lambda m: (sum(float(t) not in cache for t in chebfit.nodes(m, a, b)), -m))
                 guide = c
                 continue
             direct = nodes(pick, c)

@@ -84,10 +84,12 @@ class Route:
     node_start: tuple[tuple[float, int], ...] = ((3.0, 17), (7.0, 25), (math.inf, 33))
 
 
-LAW_NODE_START = ((3.0, 17), (math.inf, 33))
-"""Route.node_start of the any-law routes: their loci need 33-65 nodes from ranges of
-e^3 on (the glass-bead excess of annular shear and the chute nears mu_2 - mu_s at
-small sizes; measured over sizes 1..200), so a 25-node start would be spent.  The
+LAW_NODE_START = ((3.0, 17), (math.inf, 25))
+"""Route.node_start of the any-law routes: from 25 nodes the next count is 49 (24 more
+solves; loci.NODES), which met the default 1e-10 of the glass-bead loci over sizes
+1..200 where 33 did not for annular shear and the chute (coefficient tails at 25 /
+49 nodes: annular 1.3e-8 / 7e-16, chute 2.8e-6 / 5e-12, shear-gravity 5e-12: 25
+suffice); 33 -> 65 cost 32 more solves.  The
 linear law's default: 25 nodes met 1e-12 on 40 random loci of annular shear and
 shear with gravity over every range up to e^7.1 and missed on some from e^7.5."""
 
