@@ -93,3 +93,25 @@ def test_the_coefficient_forecast_of_a_geometric_decay():
     exact = 3 + np.log(1e-14 / ((2 / np.sqrt(3)) * (1 + rho + rho ** 2))) / np.log(rho)
     assert abs(want - exact) < 1.0
     assert chebfit.needed(np.ones(9), 1e-14) == np.inf
+
+
+@pytest.mark.parametrize("config, nodes", [("annular", 49), ("chute", 49), ("shear-gravity", 25)])
+def test_a_jop_locus_takes_the_cheapest_node_count_that_suffices(config, nodes, monkeypatch):
+    """Glass-bead loci over 1..200 at the default 1e-10: from 25 nodes the annulus and
+    the chute go on to 49 (24 more solves; 33 -> 65 cost 32), shear-gravity stops at
+    25; the nodes and the four checks are all the route's solves (each node once,
+    none from scratch twice), and the checks agree with the interpolant."""
+    cfg = ft.configurations.get(config)
+    calls = []
+    real = type(cfg).spectral_law
+
+    def counted(self, size, material, walls, rtol, start=None):
+        calls.append(size)
+        return real(self, size, material, walls, rtol, start=start)
+
+    monkeypatch.setattr(type(cfg), "spectral_law", counted)
+    L = ft.locus(config, np.geomspace(1.0, 200.0, 200), ft.GLASS_BEADS)
+    assert L.route == f"chebyshev interpolation in log(size), {nodes} nodes"
+    assert len(calls) == nodes + 4 and len(set(calls)) == nodes + 4
+    rel = L.error_estimates / L.excess
+    assert np.all(rel <= 0.5e-10) and np.all(rel > 0)
