@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import checks
-from ..errors import ConvergenceError, InputError
+from ..errors import ConvergenceError, InputError, NoThresholdError
 from ..materials import Material
 from ..numerics.sem import End, Form, Mesh
 from ..stability.problem import StabilityProblem
@@ -335,7 +335,7 @@ def eigen_solve(cfg: Configuration, size: float, material: Material, walls: Wall
         linear = Material(material.name, material.A, LinearLaw(material.mu_s, material.b))
         try:
             E = cfg.routes(linear, walls)[0].solve(size, linear, walls, 1e-6).excess
-        except ConvergenceError:
+        except (ConvergenceError, NoThresholdError):  # only the start: the generic solver's then
             E = eigen_solve(cfg, size, linear, walls, 1e-6).excess
         top = material.law.mu_max - material.mu_s
         r = monotone_threshold(fam, (0.0, top * (1.0 - 1e-9)), material.law.excess_for_source(E), rtol)
