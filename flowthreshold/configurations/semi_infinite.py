@@ -66,9 +66,12 @@ from .base import (
 CUT_DECAY = 40.0
 CUT_AHEAD = 1e-3
 """The any-law route from a start excess e0 (a locus's neighbouring sizes) cuts the
-domain and grades the wall for (1 + CUT_AHEAD) e0: both hold for every root up to that
-(the cut grows and the law's wall layer thins as the excess grows), so the root's own
-cut is needed only beyond it (log-log starts are within ~1e-3, interpolated ones ~1e-8)."""
+domain for e0 + CUT_AHEAD min(e0, 100 (mu_max - mu_s - e0)) and grades the wall for
+e0: the cut grows with the excess, so it holds for every root up to that, and the
+law's wall layer there (it thins as the excess grows) is still at least 0.9 of e0's
+(the step is at most a tenth of the gap left to mu_max), within the single route's
+rule (half); the root's own cut is needed only beyond it (log-log starts are within
+~1e-3, interpolated ones ~1e-8)."""
 ELEMENTS = 3
 ORDERS = (20, 24)
 """The threshold pencils' degrees: solved at 24, the estimate from the degree-20
@@ -386,7 +389,7 @@ class SemiInfinite(Configuration):
         linear = self.asymptotic(size, material, walls)
         if start is not None and 0.0 < start < top:
             e = start
-            made_for = min(e * (1.0 + CUT_AHEAD), 0.5 * (e + top))
+            made_for = e + CUT_AHEAD * min(e, 100.0 * (top - e))
         else:
             e = min(law.excess_for_source(linear), 0.5 * top) if math.isfinite(top) else linear
             made_for = e
@@ -395,10 +398,12 @@ class SemiInfinite(Configuration):
         try:
             for _ in range(6):  # the cut and the wall grading for the root found
                 edges = self._cut_edges(size, material, U)
-                graded_for = layer(made_for)
+                graded_for = layer(e)
                 mesh = Mesh(graded_into(edges, 0.5 * graded_for), LAW_ORDERS[0])
                 e, root = coarse_root(make, mesh, e, top, LAW_TOP, root, continued=start is not None and root is None)
-                if e <= made_for:  # the cut grows and the layer thins with e: both made for more
+                # the cut grows with e, so the one made for more holds; the layer thins,
+                # but up to made_for it stays at least 0.9 of the one graded for (CUT_AHEAD)
+                if e <= made_for:
                     break
                 made_for = e
                 need = 1.05 * cut(e)
