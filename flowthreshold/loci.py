@@ -192,8 +192,9 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
         for t, sv in zip(todo, got, strict=False):
             if sv is not None and sv.excess > 0 and em.meets(sv.error, sv.excess, node_tol):
                 cache[t] = sv
-        for t in sorted(todo, reverse=proof is not None):  # the rest one by one, largest first
-            node(t)
+        if proof is not None:  # the rest one by one from the largest: a proof there covers the smaller
+            for t in sorted(todo, reverse=True):
+                node(t)
         return [node(float(t)) for t in ts]
 
     def worth(n: int) -> bool:  # the nodes and checks cost less than the points themselves

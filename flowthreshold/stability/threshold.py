@@ -376,6 +376,10 @@ def monotone_threshold(family: Family, bracket: tuple[float, float], start: floa
         except InputError as exc:  # the field near an end of the bracket is beyond the mesh's reach
             raise ConvergenceError(f"the growth rate at {family.name}={q:.6g} could not be resolved ({exc})") from None
 
+    def never(lam_hi: float) -> NoThresholdError:  # the growth rate is negative at hi
+        return NoThresholdError(f"the growth rate stays negative up to {family.name}={hi:.6g} "
+                                f"(lambda = {lam_hi:.4g} there): no threshold in the law's range", "never", lam_hi, hi)
+
     p = min(max(start, lo + 1e-3 * (hi - lo)), hi)
     lam, _, slope, _ = lam_at(p)
     a, fa, b, fb = None, None, None, None
@@ -389,9 +393,7 @@ def monotone_threshold(family: Family, bracket: tuple[float, float], start: floa
         except (ConvergenceError, InputError):
             lq, lerr = math.nan, math.nan
         if lq + lerr < 0:
-            raise NoThresholdError(f"the growth rate stays negative up to {family.name}={hi:.6g} "
-                                   f"(lambda = {lq:.4g} there): no threshold in the law's range",
-                                   "never", lq, hi)
+            raise never(lq)
         # up towards hi, the remaining distance shrinking tenfold a step (the field may be stiff
         # near hi: a Jop source near mu_2), until the growth rate turns positive or hi is reached
         q = p
@@ -406,9 +408,7 @@ def monotone_threshold(family: Family, bracket: tuple[float, float], start: floa
                 break
             a, fa, slope = q, lq, sq
             if q >= hi:
-                raise NoThresholdError(f"the growth rate stays negative up to {family.name}={hi:.6g} "
-                                       f"(lambda = {lq:.4g} there): no threshold in the law's range",
-                                       "never", lq, hi)
+                raise never(lq)
     else:
         b, fb = p, lam
     step = abs(lam / slope) if slope > 0 else 0.1 * (hi - lo)
