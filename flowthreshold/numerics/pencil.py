@@ -343,7 +343,7 @@ def _sigma_at(make: MakeAt, mesh: Mesh, e: float, near: Eigen | None, root: Eige
     if eig is None:
         eig = lowest_bracketed(frm, near_zero=near_zero)
     g2 = eig.vector[frm.idx] ** 2
-    slope = float(np.sum(frm.wq * dq * g2) / np.sum(frm.wq * frm.r * g2))
+    slope = float((frm.wq * dq * g2).sum() / (frm.wq * frm.r * g2).sum())
     return eig, slope, frm
 
 

@@ -83,24 +83,6 @@ def _node_index(E: int, N: int) -> np.ndarray:
 
 
 @lru_cache(maxsize=64)
-def _band_gather(E: int, N: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """For E elements of degree N: flat indices taking the element blocks (E, N+1, N+1)
-    to the lower banded storage (N+1, E N + 1) -- (source, destination) of every
-    sub-diagonal entry, and of every diagonal entry (summed: shared end nodes)."""
-    d, i = _band_index(N)
-    n = E * N + 1
-    e = np.arange(E)[:, None]
-    src = (e * (N + 1) ** 2 + (i + d) * (N + 1) + i).ravel()
-    dst = (d * n + e * N + i).ravel()
-    j = np.arange(N + 1)
-    dsrc = (e * (N + 1) ** 2 + j * (N + 2)).ravel()
-    ddst = (e * N + j).ravel()
-    for a in (src, dst, dsrc, ddst):
-        a.setflags(write=False)
-    return src, dst, dsrc, ddst
-
-
-@lru_cache(maxsize=64)
 def _unit_stiffness(N: int) -> np.ndarray:
     """D^T diag(w) D of the degree-N LGL rule: the element stiffness of p = 1 on [-1, 1]."""
     R = rule(N)
@@ -141,13 +123,45 @@ def _block_band(N: int) -> tuple[np.ndarray, np.ndarray]:
     return W_sub, W_diag
 
 
-@lru_cache(maxsize=64)
-def _past_the_end(N: int, m: int) -> np.ndarray:
-    """The entries of an (N + 1, m) lower banded array that would point past its last
-    row (ab[d, j] with j + d >= m)."""
-    mask = np.arange(m)[None, :] + np.arange(N + 1)[:, None] >= m
-    mask.setflags(write=False)
-    return mask
+def _on_nodes(name: str, val, shape: tuple[int, ...]) -> np.ndarray:
+    """A coefficient (scalar or array) as a float array of ``shape``; ConvergenceError
+    if it is not finite."""
+    if np.ndim(val) == 0:
+        if not math.isfinite(val):
+            raise ConvergenceError(f"a coefficient ({name}) of the discretised problem is not finite")
+        return np.full(shape, float(val))
+    a = np.asarray(val, float)
+    if not np.isfinite(a).all():
+        raise ConvergenceError(f"a coefficient ({name}) of the discretised problem is not finite")
+    return a if a.shape == shape else np.broadcast_to(a, shape)
+
+
+@lru_cache(maxsize=256)
+def _free_block_gather(E: int, N: int, start: int, stop: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """For E element blocks (E, N+1, N+1) of degree N, flat, and the free nodes
+    start:stop: (source, destination) of every sub-diagonal entry kept in the lower
+    banded storage (N+1, stop - start), flat (:func:`_free_band_gather`), and (source,
+    node) of every diagonal entry (summed at the nodes: shared end nodes)."""
+    d, i = _band_index(N)
+    take, put = _free_band_gather(E, N, start, stop)
+    src = (np.arange(E)[:, None] * (N + 1) ** 2 + (i + d) * (N + 1) + i).ravel()[take]
+    j = np.arange(N + 1)
+    dsrc = (np.arange(E)[:, None] * (N + 1) ** 2 + j * (N + 2)).ravel()
+    dnode = (np.arange(E)[:, None] * N + j).ravel()
+    for a in (src, dsrc, dnode):
+        a.setflags(write=False)
+    return src, put, dsrc, dnode
+
+
+def _assembled(v: np.ndarray, N: int) -> np.ndarray:
+    """(..., E, N+1) element-node values of degree-N elements summed onto the
+    (..., E N + 1) global nodes (an element's last node is the next one's first)."""
+    lead, E = v.shape[:-2], v.shape[-2]
+    out = np.empty((*lead, E * N + 1))
+    out[..., :-1] = v[..., :N].reshape(*lead, E * N)  # each element's first N nodes: distinct
+    out[..., -1] = 0.0
+    out[..., N::N] += v[..., N]  # and its last
+    return out
 
 
 @lru_cache(maxsize=64)
@@ -229,8 +243,10 @@ class Mesh:
 
     def __post_init__(self) -> None:
         e = np.array(self.edges, float)
-        half = 0.5 * np.diff(e)
-        if e.ndim != 1 or e.size < 2 or not (half > 0).all() or not np.isfinite(e).all():
+        if e.ndim != 1 or e.size < 2:
+            raise ValueError("mesh edges must be finite and strictly increasing")
+        half = 0.5 * (e[1:] - e[:-1])
+        if not (half > 0).all() or not np.isfinite(e).all():
             raise ValueError("mesh edges must be finite and strictly increasing")
         e.setflags(write=False)
         half.setflags(write=False)
@@ -376,12 +392,7 @@ class Form:
         E, N = mesh.elements, mesh.order
         shape = (E, N + 1)
         self.mesh = mesh
-        for name, val in (("p", p), ("q", q), ("r", r)):
-            if not (math.isfinite(val) if np.ndim(val) == 0 else np.isfinite(val).all()):
-                raise ConvergenceError(f"a coefficient ({name}) of the discretised problem is not finite")
-        self.p = np.broadcast_to(np.asarray(p, float), shape)
-        self.q = np.broadcast_to(np.asarray(q, float), shape)
-        self.r = np.broadcast_to(np.asarray(r, float), shape)
+        self.p, self.q, self.r = _on_nodes("p", p, shape), _on_nodes("q", q, shape), _on_nodes("r", r, shape)
         h = mesh.half
         self.h = h
         self.idx = mesh.index()
@@ -393,16 +404,15 @@ class Form:
             self.Ke = (float(p) / h)[:, None, None] * _unit_stiffness(N)[None]
         else:
             self.Ke = (R.DT[None, :, :] * (R.w[None, :] * self.p / h[:, None])[:, None, :]) @ R.D
-        self.qd = np.bincount(self.idx.ravel(), weights=(wq * self.q).ravel(), minlength=n)
-        self.qabs = np.bincount(self.idx.ravel(), weights=np.abs(wq * self.q).ravel(), minlength=n)
-        self.rd = np.bincount(self.idx.ravel(), weights=(wq * self.r).ravel(), minlength=n)
+        nodes = self.idx.ravel()
+        wqq = (wq * self.q).ravel()
+        self.qd = np.bincount(nodes, weights=wqq, minlength=n)
+        self.qabs = np.bincount(nodes, weights=np.abs(wqq), minlength=n)
+        self.rd = np.bincount(nodes, weights=(wq * self.r).ravel(), minlength=n)
         self.bd = np.zeros(n)
         self.bd[0] += left.robin
         self.bd[-1] += right.robin
-        free = np.ones(n, bool)
-        free[0] = not left.dirichlet
-        free[-1] = not right.dirichlet
-        self.free = np.nonzero(free)[0]
+        self.free = np.arange(1 if left.dirichlet else 0, n - 1 if right.dirichlet else n)
         self.left, self.right = left, right
         self.rule = R
 
@@ -411,13 +421,11 @@ class Form:
         shared, not recomputed): a family a(g, g) - t b(g, g) along t."""
         new = object.__new__(Form)
         new.__dict__.update(self.__dict__)
-        new.q = np.broadcast_to(np.asarray(q, float), self.q.shape)
-        if not np.isfinite(new.q).all():
-            raise ConvergenceError("a coefficient (q) of the discretised problem is not finite")
-        wq = self.wq * new.q
-        n = self.mesh.size
-        new.qd = np.bincount(self.idx.ravel(), weights=wq.ravel(), minlength=n)
-        new.qabs = np.bincount(self.idx.ravel(), weights=np.abs(wq).ravel(), minlength=n)
+        new.q = _on_nodes("q", q, self.q.shape)
+        wq = (self.wq * new.q).ravel()
+        nodes, n = self.idx.ravel(), self.mesh.size
+        new.qd = np.bincount(nodes, weights=wq, minlength=n)
+        new.qabs = np.bincount(nodes, weights=np.abs(wq), minlength=n)
         return new
 
     # ---------------------------------------------------------------- matrices
@@ -435,21 +443,6 @@ class Form:
                 s = slice(e * N, e * N + N + 1)
                 K[s, s] += self.Ke[e]
             self._Kd = K
-        return K
-
-    def _stiffness_banded(self) -> np.ndarray:
-        """The assembled stiffness in lower banded storage on all nodes (cached).  Only
-        the main diagonal has entries from two elements (their shared end node)."""
-        K = getattr(self, "_Kb", None)
-        if K is None:
-            n, N = self.mesh.size, self.mesh.order
-            src, dst, dsrc, ddst = _band_gather(self.mesh.elements, N)
-            flat = self.Ke.ravel()
-            K = np.zeros((N + 1) * n)
-            K[dst] = flat[src]
-            K[:n] = np.bincount(ddst, weights=flat[dsrc], minlength=n)
-            K = K.reshape(N + 1, n)
-            self._Kb = K
         return K
 
     def dense(self, shift: float = 0.0, weight_shift: np.ndarray | None = None) -> np.ndarray:
@@ -472,14 +465,21 @@ class Form:
         return (1 if self.left.dirichlet else 0), self.mesh.size - (1 if self.right.dirichlet else 0)
 
     def _stiffness_banded_free(self) -> np.ndarray:
-        """The stiffness on the free nodes in lower banded storage (cached): removing an
-        end node drops a leading/trailing column, and the entries that would point past
-        the last kept row are zero."""
+        """The stiffness on the free nodes in LAPACK lower banded storage (cached): the
+        element blocks' entries gathered (:func:`_free_block_gather`: a removed end
+        node's entries and those past the last free row left 0), their diagonals summed
+        at the shared nodes."""
         K = getattr(self, "_Kbf", None)
         if K is None:
+            E, N = self.mesh.elements, self.mesh.order
             start, stop = self._free_range()
-            K = self._stiffness_banded()[:, start:stop].copy()
-            K[_past_the_end(self.mesh.order, K.shape[1])] = 0.0
+            m = stop - start
+            src, put, dsrc, dnode = _free_block_gather(E, N, start, stop)
+            flat = self.Ke.ravel()
+            K = np.zeros((N + 1) * m)
+            K[put] = flat[src]
+            K[:m] = np.bincount(dnode, weights=flat[dsrc], minlength=E * N + 1)[start:stop]
+            K = K.reshape(N + 1, m)
             self._Kbf = K
         return K
 
@@ -535,7 +535,7 @@ def _terms(G, idx, D, h, wq, p, qd, qabs, bd, rd):
     ge = G[..., idx]
     dg = (ge @ D.T) / h[..., None]
     g2 = G * G
-    return np.sum(wq * p * dg * dg, axis=(-2, -1)), _dot(g2, qd), g2 @ bd, _dot(g2, rd), _dot(g2, qabs)
+    return np.add.reduce(wq * p * dg * dg, axis=(-2, -1)), _dot(g2, qd), g2 @ bd, _dot(g2, rd), _dot(g2, qabs)
 
 
 def _dot(a: np.ndarray, b: np.ndarray):
@@ -546,7 +546,7 @@ def _dot(a: np.ndarray, b: np.ndarray):
 def _ratios(kin, pot, bnd, wt, pabs):
     """(Rayleigh quotient, size of its terms) from :func:`_terms`; ConvergenceError
     for a vector without weight."""
-    if not (wt > 0 if np.ndim(wt) == 0 else np.all(wt > 0)):
+    if not (wt > 0 if isinstance(wt, float) else np.all(wt > 0)):
         raise ConvergenceError("the eigenvector has no weight (degenerate discretisation)")
     return (kin + pot + bnd) / wt, (kin + pabs + abs(bnd)) / wt
 
@@ -579,8 +579,7 @@ class FormFamily:
     def __init__(self, form: Form, b) -> None:
         self.form = form
         self.b = np.broadcast_to(np.asarray(b, float), form.q.shape)
-        n = form.mesh.size
-        self.bdiag = np.bincount(form.idx.ravel(), weights=(form.wq * self.b).ravel(), minlength=n)
+        self.bdiag = np.bincount(form.idx.ravel(), weights=(form.wq * self.b).ravel(), minlength=form.mesh.size)
         self.bfree = self.bdiag[form.free]
         self.mass = form.mass()
         self.ab0 = form.banded(0.0) if form.mesh.elements >= 2 else None
@@ -670,11 +669,8 @@ class FormStack:
         S, E, N = edges.shape[0], edges.shape[1] - 1, order
         R = rule(N)
         shape = (S, E, N + 1)
-        for name, val in (("p", p), ("q", q), ("r", r)):
-            if not np.isfinite(val).all():
-                raise ConvergenceError(f"a coefficient ({name}) of the discretised problem is not finite")
         self.edges, self.order, self.left, self.right = edges, N, left, right
-        self.p, self.q, self.r = (np.broadcast_to(np.asarray(c, float), shape) for c in (p, q, r))
+        self.p, self.q, self.r = _on_nodes("p", p, shape), _on_nodes("q", q, shape), _on_nodes("r", r, shape)
         self.h = h
         self.idx = _node_index(E, N)
         n = E * N + 1
@@ -690,22 +686,13 @@ class FormStack:
         take, put = _free_band_gather(E, N, start, stop)
         self._ab = np.zeros((S, (N + 1) * (stop - start)))  # flat, the main diagonal (the first row) 0
         self._ab[:, put] = (c @ W_sub).reshape(S, -1)[:, take]
-        self.qd = self._summed(self.wq * self.q)
-        self.qabs = self._summed(np.abs(self.wq * self.q))
-        self.rd = self._summed(self.wq * self.r)
+        wqq = self.wq * self.q
+        self.qd, self.qabs, self.rd = _assembled(np.stack((wqq, np.abs(wqq), self.wq * self.r)), N)
         self.bd = np.zeros(n)
         self.bd[0] += left.robin
         self.bd[-1] += right.robin
-        self._diag = (self._summed((c @ W_diag).reshape(shape)) + self.qd + self.bd)[:, start:stop]
+        self._diag = (_assembled((c @ W_diag).reshape(shape), N) + self.qd + self.bd)[:, start:stop]
         self.mass = self.rd[:, start:stop]
-
-    def _summed(self, v: np.ndarray) -> np.ndarray:
-        """(S, E, N+1) element-node values summed onto the (S, n) global nodes."""
-        N = self.order
-        out = np.zeros((v.shape[0], self.n))
-        out[:, self.idx[:, :N]] += v[:, :, :N]  # distinct nodes: each element's first N
-        out[:, self.idx[:, N]] += v[:, :, N]  # and each one's last (the next one's first)
-        return out
 
     @property
     def unknowns(self) -> int:
@@ -1076,10 +1063,10 @@ def inverse_iteration(solve, M: np.ndarray, x: np.ndarray, below: float, settle:
     for _ in range(maxit):
         mx = M * x
         y = solve(mx)
-        my = float(mx @ y)
+        my = float(mx.dot(y))
         if not 0.0 < my < math.inf:  # also NaN
             return None
-        est = below + float(mx @ x) / my
+        est = below + float(mx.dot(x)) / my
         x = y * (1.0 / math.sqrt(my))  # bounded: M-norm about (sigma - shift)^-1/2
         if settle is not None and abs(est - prev) <= settle:
             return est, x
@@ -1214,7 +1201,7 @@ def lowest_inverse(form: Form, upper: float, tol_bracket: float = 0.1, maxit: in
     M = form.mass()
     single = form.mesh.elements < 2
     A = form.dense() if single else form.banded()
-    idx = np.diag_indices(A.shape[0]) if single else (np.zeros(A.shape[1], int), np.arange(A.shape[1]))
+    idx = np.diag_indices(A.shape[0]) if single else 0  # the diagonal: banded storage's first row
     diag = A[idx].copy()
     factor, solve = (lapack.dpotrf, lapack.dpotrs) if single else (lapack.dpbtrf, lapack.dpbtrs)
 
