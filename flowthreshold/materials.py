@@ -57,6 +57,10 @@ class Law:
         """dS/dmu at mu = mu_s + e, without forming mu_s + e (``gap`` as in source_excess)."""
         raise NotImplementedError
 
+    def source_pair(self, e, gap=None):
+        """(source_excess, dsource_excess) at once (a law may share their work)."""
+        return self.source_excess(e, gap), self.dsource_excess(e, gap)
+
     def excess_for_source(self, E: float) -> float:
         """The excess e > 0 with S(mu_s + e) = E (E >= 0)."""
         raise NotImplementedError
@@ -170,6 +174,13 @@ class JopLaw(Law):
         mu = np.asarray(mu, float)
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(mu < self.mu_2, (self.dmu / (self.mu_2 - mu)) ** 2, np.inf)
+
+    def source_pair(self, e, gap=None):
+        e = np.asarray(e, float)
+        gap = self.dmu - e if gap is None else np.asarray(gap, float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inside = gap > 0
+            return np.where(inside, self.dmu * e / gap, np.inf), np.where(inside, (self.dmu / gap) ** 2, np.inf)
 
     def dsource_excess(self, e, gap=None):
         e = np.asarray(e, float)

@@ -439,14 +439,14 @@ def test_a_jop_locus_from_continued_solves_agrees_with_the_generic_solver(config
 @pytest.mark.parametrize("config", ["shear-gravity", "annular", "chute"])
 def test_a_jop_solve_from_a_start_agrees_with_one_from_scratch(config):
     """The any-law route from a start excess (a locus's neighbours or interpolant):
-    within 1e-8 (an interpolant), and 3e-3 above and below it (beyond the CUT_AHEAD
-    the domain is cut for, so the root's own cut is taken), the same threshold as
-    from the route's own guess, within the two estimates."""
+    within 1e-8 (an interpolant), 3e-3 (an extrapolation) and 3e-2 above and below it
+    (beyond the CUT_AHEAD the domain is cut for, so the root's own cut is taken), the
+    same threshold as from the route's own guess, within the two estimates."""
     cfg = ft.configurations.get(config)
     walls = cfg.walls()
     for size in (1.0, 7.0, 60.0, 200.0):
         ref = cfg.spectral_law(size, ft.GLASS_BEADS, walls, 0.0)
-        for rel in (-3e-3, -1e-8, 1e-8, 3e-3):
+        for rel in (-3e-2, -3e-3, -1e-8, 1e-8, 3e-3, 3e-2):
             got = cfg.spectral_law(size, ft.GLASS_BEADS, walls, 0.0, start=ref.excess * (1.0 + rel))
             assert abs(got.excess - ref.excess) <= got.error + ref.error
             assert 0.0 < got.error <= 1e-12 * got.excess
@@ -498,3 +498,40 @@ def test_a_locus_proves_no_threshold_at_most_twice(monkeypatch):
     assert min(proofs) > 0.75 * edge  # a node next to the edge, not the smallest one (4.0)
     assert all("no threshold" in p.status for p in bad)
     assert all(p.result is not None and p.result.excess > 0 for p in L.points if p.size > edge)
+
+
+
+@pytest.mark.parametrize("config", ["shear-gravity", "annular", "chute"])
+def test_the_fine_newton_step_is_evaluated_again_only_when_its_remainder_counts(config, monkeypatch):
+    """pencil.marginal_root: from the coarse root, one fine Newton step, applied
+    unevaluated when its quadratic remainder (MARGINAL_REMAINDER step^2 / e) is below
+    MARGINAL_FREE of the root; from coarse roots 1e-6 and 1e-4 off (as an
+    under-resolved coarse degree would give), more steps to the same root (within its
+    estimate and 1e-13), the estimate then at least the offset."""
+    import importlib
+
+    from flowthreshold.numerics import pencil
+
+    seen, evaluations = [], []
+    real, sigma = pencil.marginal_root, pencil._sigma_at
+
+    def spy(make, mesh, fine, e_c, near, top, truncation=0.0):
+        seen.append((make, mesh, fine, e_c, near, top, truncation))
+        return real(make, mesh, fine, e_c, near, top, truncation)
+
+    route = importlib.import_module("flowthreshold.configurations." + ("chute" if config == "chute" else "semi_infinite"))
+    monkeypatch.setattr(route, "marginal_root", spy)
+    monkeypatch.setattr(pencil, "_sigma_at", lambda *a, **k: evaluations.append(a[2]) or sigma(*a, **k))
+    cfg = ft.configurations.get(config)
+    for size in (1.0, 7.0, 60.0, 500.0):
+        seen.clear()
+        got = cfg.spectral_law(size, ft.GLASS_BEADS, cfg.walls(), 0.0)
+        make, mesh, fine, e_c, near, top, truncation = seen[-1]
+        evaluations.clear()
+        assert real(make, mesh, fine, e_c, near, top, truncation).value == got.excess and len(evaluations) == 1
+        for off in (1e-6, 1e-4):
+            evaluations.clear()
+            moved = real(make, mesh, fine, e_c * (1.0 + off), near, top, truncation)
+            assert len(evaluations) >= 2
+            assert abs(moved.value - got.excess) <= got.error + 1e-13 * got.excess
+            assert moved.error >= off * e_c  # the estimate holds the difference to the (moved) coarse root

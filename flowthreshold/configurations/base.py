@@ -306,7 +306,8 @@ def law_source(material: Material, f, c, e: float) -> tuple[np.ndarray, np.ndarr
     law = material.law
     ex = e * f - material.mu_s * c
     gap = wall_gap(c, e, material) if math.isfinite(law.mu_max) else None
-    return np.asarray(law.source_excess(ex, gap), float), np.asarray(law.dsource_excess(ex, gap), float)
+    S, dS = law.source_pair(ex, gap)
+    return np.asarray(S, float), np.asarray(dS, float)
 
 
 def infinite(walls: Walls) -> float:
@@ -373,8 +374,9 @@ def law_forms(material: Material, parts: Callable[[Mesh], tuple], left: End, rig
 
 def continued(solve: Callable[..., Solve]) -> Callable[[np.ndarray, Material, Walls], list]:
     """A ``many`` for a Newton route: ``solve(size, material, walls, rtol, start=e0)``
-    at ascending sizes, each started from the excess extrapolated in log-log from the
-    two sizes before it (Newton then takes ~3 steps instead of ~8).  The start only
+    at ascending sizes, each started from the excess extrapolated in log-log by the
+    parabola through the three sizes before it (the line through two for the second
+    and third; Newton then takes ~3 steps instead of ~8).  The start only
     speeds the solve: each size is solved, bracketed and estimated as on its own.
     None where the route fails (left to the route chain)."""
 
@@ -385,7 +387,11 @@ def continued(solve: Callable[..., Solve]) -> Callable[[np.ndarray, Material, Wa
         for k in np.argsort(sizes).tolist():
             t = math.log(float(sizes[k]))
             start = None
-            if len(done) >= 2 and done[-1][0] > done[-2][0]:
+            if len(done) >= 3 and done[-1][0] > done[-2][0] > done[-3][0]:
+                (t0, y0), (t1, y1), (t2, y2) = done[-3:]  # the parabola through the last three
+                d01, d12 = (y1 - y0) / (t1 - t0), (y2 - y1) / (t2 - t1)
+                start = math.exp(y2 + d12 * (t - t2) + (d12 - d01) / (t2 - t0) * (t - t2) * (t - t1))
+            elif len(done) >= 2 and done[-1][0] > done[-2][0]:
                 (t0, y0), (t1, y1) = done[-2], done[-1]
                 start = math.exp(y1 + (y1 - y0) / (t1 - t0) * (t - t1))
             elif done:

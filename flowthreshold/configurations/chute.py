@@ -440,7 +440,7 @@ class Chute(Configuration):
                     break
             else:
                 raise ConvergenceError("the wall grading did not settle")
-            r = marginal_root(make, mesh, LAW_ORDERS[1], e, root)
+            r = marginal_root(make, mesh, LAW_ORDERS[1], e, root, top)
         except ConvergenceError as exc:
             raise ConvergenceError(f"chute at W/d={size:g}: {exc}; left to the generic solver") from None
         return Solve(r.value, r.error, "spectral", r.unknowns)

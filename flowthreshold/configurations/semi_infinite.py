@@ -64,14 +64,14 @@ from .base import (
 )
 
 CUT_DECAY = 40.0
-CUT_AHEAD = 1e-3
+CUT_AHEAD = 1e-2
 """The any-law route from a start excess e0 (a locus's neighbouring sizes) cuts the
-domain for e0 + CUT_AHEAD min(e0, 100 (mu_max - mu_s - e0)) and grades the wall for
+domain for e0 + min(CUT_AHEAD e0, (mu_max - mu_s - e0) / 10) and grades the wall for
 e0: the cut grows with the excess, so it holds for every root up to that, and the
 law's wall layer there (it thins as the excess grows) is still at least 0.9 of e0's
 (the step is at most a tenth of the gap left to mu_max), within the single route's
-rule (half); the root's own cut is needed only beyond it (log-log starts are within
-~1e-3, interpolated ones ~1e-8)."""
+rule (half); the root's own cut is needed only beyond it (starts extrapolated from
+the three sizes before are within ~2e-3, interpolated ones ~1e-6)."""
 ELEMENTS = 3
 ORDERS = (20, 24)
 """The threshold pencils' degrees: solved at 24, the estimate from the degree-20
@@ -366,11 +366,11 @@ class SemiInfinite(Configuration):
         """Any law (the Jop law: S not affine in mu): the threshold is the excess e at
         which the growth-rate pencil in u, -(p g')' - w S(mu_w f) g = sigma w g, has
         sigma = 0.  Newton's method on the coarse degree (d sigma/d e by
-        Hellmann-Feynman, -int w S'(mu) f g^2 / int w g^2), bracketed; then two Newton
-        steps on the fine degree.  The cut is where the WKB exponent of
-        sqrt(-w S / p) reaches CUT_DECAY (trapezoid rule).  Error: SAFETY * (the
-        difference of the two degrees' roots + the last step + the cut + rounding,
-        over the slope).  The mesh is graded into the law's wall layer (where
+        Hellmann-Feynman, -int w S'(mu) f g^2 / int w g^2), bracketed; then a Newton
+        step on the fine degree (numerics.pencil.marginal_root).  The cut is where the
+        WKB exponent of sqrt(-w S / p) reaches CUT_DECAY (trapezoid rule).  Error:
+        SAFETY * (the difference of the two degrees' roots + the fine step's remainder
+        + the cut + rounding, over the slope).  The mesh is graded into the law's wall layer (where
         mu_max - mu doubles; the Jop source's pole lies just beyond the wall as the
         threshold nears mu_max).  A threshold within LAW_TOP of mu_max, or none below
         it, is left to the generic solver (ConvergenceError)."""
@@ -389,7 +389,7 @@ class SemiInfinite(Configuration):
         linear = self.asymptotic(size, material, walls)
         if start is not None and 0.0 < start < top:
             e = start
-            made_for = e + CUT_AHEAD * min(e, 100.0 * (top - e))
+            made_for = e + min(CUT_AHEAD * e, 0.1 * (top - e))
         else:
             e = min(law.excess_for_source(linear), 0.5 * top) if math.isfinite(top) else linear
             made_for = e
@@ -412,7 +412,7 @@ class SemiInfinite(Configuration):
                 U = max(need, U)
             else:
                 raise ConvergenceError("the domain cut did not settle")
-            r = marginal_root(make, mesh, LAW_ORDERS[1], e, root, truncation=math.exp(-2 * CUT_DECAY))
+            r = marginal_root(make, mesh, LAW_ORDERS[1], e, root, top, truncation=math.exp(-2 * CUT_DECAY))
         except ConvergenceError as exc:
             raise ConvergenceError(f"{self.name} at {self.size_symbol}/d={size:g}: {exc}; left to the generic "
                                    "solver") from None

@@ -389,20 +389,40 @@ def coarse_root(make: MakeAt, mesh: Mesh, e: float, top: float, top_margin: floa
     raise ConvergenceError("Newton's method on the growth rate did not settle")
 
 
-def marginal_root(make: MakeAt, mesh: Mesh, fine: int, e_c: float, near: Eigen, truncation: float = 0.0
+MARGINAL_REMAINDER = 100.0
+MARGINAL_FREE = 1e-13
+""":func:`marginal_root` applies its fine Newton update unevaluated; its error is taken
+as MARGINAL_REMAINDER times the quadratic model step^2 / min(e, mu_max - mu_s - e)
+(sigma's slope varies on the scale of the excess, and of the gap to a law's pole:
+S''/S' = 2/gap for the Jop law).  Where that is above MARGINAL_FREE of the root (the
+coarse root is off by more than ~3e-8), the update is evaluated and stepped again."""
+
+
+def marginal_root(make: MakeAt, mesh: Mesh, fine: int, e_c: float, near: Eigen, top: float, truncation: float = 0.0
                   ) -> MarginalRoot:
-    """From the coarse root ``e_c`` (eigenpair ``near``) on ``mesh``: two Newton steps on
-    degree ``fine``; error SAFETY * (|fine - coarse root| + the last step + truncation
-    (relative to the terms' size) + rounding, over the slope).  ConvergenceError when
-    the fine mode is not resolved (Legendre tails above 1e-8)."""
+    """From the coarse root ``e_c`` (eigenpair ``near``) on ``mesh``: a Newton step on
+    degree ``fine`` (two while the first's remainder is not negligible: MARGINAL_FREE);
+    error SAFETY * (|fine - coarse root| + the remainder of the unevaluated step +
+    truncation (relative to the terms' size) + rounding, over the slope).  The coarse
+    degree is a second solve (its own quadrature too), so the difference sees both the
+    space's and the quadrature's error.  ConvergenceError when the fine mode is not
+    resolved (Legendre tails above 1e-8)."""
     m = mesh.with_order(fine)
-    f1, s1, _ = _sigma_at(make, m, e_c, None, near)
-    e_f = e_c - f1.value / s1
-    f2, s2, frm = _sigma_at(make, m, e_f, f1, None)
-    last = -f2.value / s2
-    e_f += last
-    if np.max(frm.tails(f2.vector)) > 1e-8:
+    at = e_c
+    f, s, frm = _sigma_at(make, m, at, None, near)
+    e_f = at - f.value / s
+    for _ in range(3):
+        step = e_f - at
+        remainder = MARGINAL_REMAINDER * step * step / min(e_f, top - e_f)
+        if remainder <= MARGINAL_FREE * e_f:
+            break
+        at = e_f
+        f, s, frm = _sigma_at(make, m, at, f, None)
+        e_f = at - f.value / s
+    else:
+        raise ConvergenceError("Newton's method on the fine degree did not settle")
+    if np.max(frm.tails(f.vector)) > 1e-8:
         raise ConvergenceError("the marginal mode is not resolved on the mesh")
-    trunc = abs(e_f - e_c) + abs(last) + truncation * f2.scale / abs(s2)
-    err = em.estimate(trunc, em.rounding_quotient(f2.scale, f2.unknowns, mesh.grading()) / abs(s2))
-    return MarginalRoot(e_f, err, f2.unknowns, near)
+    trunc = abs(e_f - e_c) + remainder + truncation * f.scale / abs(s)
+    err = em.estimate(trunc, em.rounding_quotient(f.scale, f.unknowns, mesh.grading()) / abs(s))
+    return MarginalRoot(e_f, err, f.unknowns, near)

@@ -318,11 +318,14 @@ class Mesh:
 
     def subdivided(self, longest: float) -> Mesh:
         """Every element longer than ``longest`` cut into equal parts."""
-        out = [self.edges[:1]]
-        for a, b in zip(self.edges[:-1], self.edges[1:], strict=True):
-            k = max(1, math.ceil((b - a) / longest - 1e-9))
-            out.append(np.linspace(a, b, k + 1)[1:])
-        return Mesh(np.concatenate(out), self.order)
+        a, b = self.edges[:-1], self.edges[1:]
+        k = np.maximum(np.ceil((b - a) / longest - 1e-9), 1.0).astype(int)
+        el = np.repeat(np.arange(a.size), k)  # the element each new edge ends a part of
+        last = np.cumsum(k) - 1
+        i = np.arange(el.size) - (last - k)[el]  # 1..k within the element
+        x = i * ((b - a) / k)[el] + a[el]  # as np.linspace(a, b, k + 1)[1:], element by element
+        x[last] = b
+        return Mesh(np.concatenate([self.edges[:1], x]), self.order)
 
     def split(self, which) -> Mesh:
         """Bisect the elements whose indices are in ``which``."""
@@ -1142,6 +1145,10 @@ def lowest_polished(form: Form) -> Eigen:
     return got
 
 
+NEAR_FIRST = 1e-4
+""":func:`lowest_bracketed` near 0 tries the shift this fraction of ``near_zero`` first."""
+
+
 def lowest_bracketed(form: Form, near_zero: float | None = None) -> Eigen:
     """The lowest eigenpair without an eigensolver, for an eigenvalue of any sign:
     the Cholesky oracle (a factor of a - s m exists only for s below the lowest
@@ -1153,9 +1160,10 @@ def lowest_bracketed(form: Form, near_zero: float | None = None) -> Eigen:
     below it (:func:`polished`) must exist, so it is within that gap of the lowest
     eigenvalue.  Otherwise, and when the bound fails, :func:`lowest_polished`.
     ``near_zero``: the eigenvalue is expected within this fraction of the quotient's
-    terms from 0 (a Newton start close to its root); inverse iteration from that far
-    below 0 is tried first, without bisection (the factor proves the shift below the
-    lowest eigenvalue)."""
+    terms from 0 (a Newton start close to its root); inverse iteration from NEAR_FIRST
+    of that below 0, then from that far below, is tried first, without bisection (the
+    factor proves the shift below the lowest eigenvalue; the nearer shift contracts
+    faster: 4 steps instead of 9-15 on the glass-bead loci)."""
     hi, scale = form.quotient(form.full(np.ones(form.unknowns)))
     floor = 1e-3 * scale
 
@@ -1166,9 +1174,10 @@ def lowest_bracketed(form: Form, near_zero: float | None = None) -> Eigen:
         return polished(form, eig)  # its factor just below the result is the certificate
 
     if near_zero is not None:
-        eig = certified(-near_zero * scale)
-        if eig is not None:
-            return eig
+        for frac in (NEAR_FIRST * near_zero, near_zero):
+            eig = certified(-frac * scale)
+            if eig is not None:
+                return eig
     lo, _ = _lower_bound(form)
     if _factor(form, lo) is None or not hi > lo:
         return lowest_polished(form)
