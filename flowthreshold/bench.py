@@ -26,13 +26,16 @@ import numpy as np
 from . import configurations
 from .configurations.chute import Chute
 from .errors import InputError
-from .materials import DISKS, Material
+from .materials import DISKS, GLASS_BEADS, Material
 
 T = TypeVar("T")
 BENCH_SIZES = (1.0, 20.0, 200.0, 2000.0, 1e5)
 LOCUS_GRID = (5.0, 500.0, 200)
 WIDE_LOCUS = (1.0, 1e5, 200)
 BIG_LOCUS = (1.0, 1e5, 10_000)
+LAW_LOCUS = (1.0, 200.0, 200)
+"""The glass-bead (Jop law) locus timed against the linear law's on the same sizes
+(issue 10: within 10x)."""
 PHASE_GRID = ((0.28, 0.5, 45), (5.0, 200.0, 40))
 """mu_wall and size axes of the timed phase grid (the CLI's default grid)."""
 BUDGET = 0.3
@@ -312,6 +315,12 @@ def _work(name: str, timeout: float) -> list[WorkTiming]:
     for lo, hi, n in (WIDE_LOCUS, BIG_LOCUS):
         L, sec, _ = timed(partial(locus, name, np.geomspace(lo, hi, n)), timeout)
         out.append(WorkTiming(name, f"locus, {n} sizes {lo:g}..{hi:g}", sec, L.route))
+    lo, hi, n = LAW_LOCUS
+    grid = np.geomspace(lo, hi, n)
+    _, linear, _ = timed(partial(locus, name, grid), timeout)
+    L, sec, _ = timed(partial(locus, name, grid, GLASS_BEADS), timeout)
+    out.append(WorkTiming(name, f"glass-bead locus, {n} sizes {lo:g}..{hi:g}", sec,
+                          f"{sec / linear:.1f}x the linear law's ({_ms(linear)}); {L.route}"))
     return out
 
 

@@ -33,14 +33,15 @@ def test_flow_bench_competitors_solve_the_same_problem():
     assert {c.name for c in flowbench.CASES} <= set(refs)
 
 
-def test_bench_times_the_phase_grid_and_the_wide_and_big_loci():
+def test_bench_times_the_phase_grid_the_wide_and_big_loci_and_the_glass_bead_locus():
     from flowthreshold.bench import BIG_LOCUS, _work
 
     work = _work("chute", 60.0)
     assert [w.work for w in work] == ["phase 45 x 40", "locus, 200 sizes 1..100000",
-                                      f"locus, {BIG_LOCUS[2]} sizes 1..100000"]
+                                      f"locus, {BIG_LOCUS[2]} sizes 1..100000", "glass-bead locus, 200 sizes 1..200"]
     assert "pencil" in work[0].note and all(w.seconds > 0 for w in work)
     assert "chebyshev interpolation" in work[2].note
+    assert "x the linear law's" in work[3].note and "chebyshev interpolation" in work[3].note
 
 
 def test_bench_times_each_cold_command_in_a_new_process():
