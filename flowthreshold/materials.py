@@ -165,10 +165,7 @@ class JopLaw(Law):
             return np.where(mu < self.mu_2, self.dmu * (mu - self.mu_s) / (self.mu_2 - mu), np.inf)
 
     def source_excess(self, e, gap=None):
-        e = np.asarray(e, float)
-        gap = self.dmu - e if gap is None else np.asarray(gap, float)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(gap > 0, self.dmu * e / gap, np.inf)
+        return self.source_pair(e, gap)[0]
 
     def dsource(self, mu):
         mu = np.asarray(mu, float)
@@ -176,6 +173,7 @@ class JopLaw(Law):
             return np.where(mu < self.mu_2, (self.dmu / (self.mu_2 - mu)) ** 2, np.inf)
 
     def source_pair(self, e, gap=None):
+        # S and dS/dmu beyond mu_2 (gap <= 0) are infinite: the law is not defined there
         e = np.asarray(e, float)
         gap = self.dmu - e if gap is None else np.asarray(gap, float)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -183,10 +181,7 @@ class JopLaw(Law):
             return np.where(inside, self.dmu * e / gap, np.inf), np.where(inside, (self.dmu / gap) ** 2, np.inf)
 
     def dsource_excess(self, e, gap=None):
-        e = np.asarray(e, float)
-        gap = self.dmu - e if gap is None else np.asarray(gap, float)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(gap > 0, (self.dmu / gap) ** 2, np.inf)
+        return self.source_pair(e, gap)[1]
 
     def excess_for_source(self, E: float) -> float:
         return float(E) * self.dmu / (self.dmu + float(E))

@@ -504,7 +504,7 @@ def test_a_locus_proves_no_threshold_at_most_twice(monkeypatch):
 @pytest.mark.parametrize("config", ["shear-gravity", "annular", "chute"])
 def test_the_fine_newton_step_is_evaluated_again_only_when_its_remainder_counts(config, monkeypatch):
     """pencil.marginal_root: from the coarse root, one fine Newton step, applied
-    unevaluated when its quadratic remainder (MARGINAL_REMAINDER step^2 / e) is below
+    unevaluated when its quadratic remainder (NEWTON_MODEL_SAFETY step^2 / e) is below
     MARGINAL_FREE of the root; from coarse roots 1e-6 and 1e-4 off (as an
     under-resolved coarse degree would give), more steps to the same root (within its
     estimate and 1e-13), the estimate then at least the offset."""

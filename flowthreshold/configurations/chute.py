@@ -136,17 +136,12 @@ class NewtonRoots:
     proven: np.ndarray
 
 
-NEWTON_MODEL_SAFETY = 100.0
-"""The factor on the quadratic model (step/prev^2) step^2 of the error of a Newton
-update kept unevaluated (:func:`_newton_many`)."""
-
-
 def _newton_many(e, lo, hi, flo, s, mu_s: float, neumann: bool, maxiter: int = 60) -> NewtonRoots:
     """Newton's method on _G for every element at once, each kept in its bracket
     [lo, hi] (only the sign of flo = _G(lo) is used; bisection when a step leaves it).
     An element stops at a step below 4 eps of the iterate, at a step below 1e-10 of it
     and 1e-3 of the step before (the update then kept, its width the quadratic model
-    of its error times NEWTON_MODEL_SAFETY), or at the rounding floor of _G: once
+    of its error times errormodel.NEWTON_MODEL_SAFETY), or at the rounding floor of _G: once
     steps are below 1e-10 of it, when a step no longer halves, or when the bracket is
     within 16 eps."""
     e, lo, hi = (np.array(v, float) for v in (e, lo, hi))
@@ -179,7 +174,7 @@ def _newton_many(e, lo, hi, flo, s, mu_s: float, neumann: bool, maxiter: int = 6
         new = np.where(F == 0, x, np.where(inside, new, 0.5 * (lo[live] + hi[live])))
         with np.errstate(all="ignore"):
             step = np.where(settled & ~(step <= 4 * em.EPS * np.abs(x)),
-                            NEWTON_MODEL_SAFETY * step * (step / prev[live]) ** 2, step)
+                            em.NEWTON_MODEL_SAFETY * step * (step / prev[live]) ** 2, step)
         step = np.where(F == 0, 0.0, np.where(tight & ~inside, hi[live] - lo[live], step))
         e[live] = new
         prev[live] = np.where(inside, step, np.inf)

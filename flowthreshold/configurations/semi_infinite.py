@@ -370,9 +370,9 @@ class SemiInfinite(Configuration):
         step on the fine degree (numerics.pencil.marginal_root).  The cut is where the
         WKB exponent of sqrt(-w S / p) reaches CUT_DECAY (trapezoid rule).  Error:
         SAFETY * (the difference of the two degrees' roots + the fine step's remainder
-        + the cut + rounding, over the slope).  The mesh is graded into the law's wall layer (where
-        mu_max - mu doubles; the Jop source's pole lies just beyond the wall as the
-        threshold nears mu_max).  A threshold within LAW_TOP of mu_max, or none below
+        + the cut + rounding, over the slope).  The mesh is graded into the law's wall
+        layer (where mu_max - mu doubles; the Jop source's pole lies just beyond the
+        wall as the threshold nears mu_max).  A threshold within LAW_TOP of mu_max, or none below
         it, is left to the generic solver (ConvergenceError)."""
         law = material.law
         mu_s = material.mu_s

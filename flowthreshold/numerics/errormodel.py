@@ -35,6 +35,13 @@ SAFETY = 4.0
 MARGIN = 3.0
 """The margin promised: actual error <= estimate / MARGIN at every reference point."""
 
+NEWTON_MODEL_SAFETY = 100.0
+"""The factor on the quadratic model of the error of a Newton update applied without
+being evaluated (once a step shows quadratic convergence): the chute's closed-form
+loci (model (step / previous step^2) step^2) and the any-law routes' fine step
+(model step^2 / min(e, mu_max - mu_s - e)).  The model's own constant is only known
+to its order of magnitude, hence a factor well above SAFETY."""
+
 # Rounding floors, each measured on the reference tables (the README's accuracy
 # section lists the measured maxima of actual/raw for each).
 FORMULA_ULPS = 4.0

@@ -389,19 +389,20 @@ def coarse_root(make: MakeAt, mesh: Mesh, e: float, top: float, top_margin: floa
     raise ConvergenceError("Newton's method on the growth rate did not settle")
 
 
-MARGINAL_REMAINDER = 100.0
 MARGINAL_FREE = 1e-13
 """:func:`marginal_root` applies its fine Newton update unevaluated; its error is taken
-as MARGINAL_REMAINDER times the quadratic model step^2 / min(e, mu_max - mu_s - e)
-(sigma's slope varies on the scale of the excess, and of the gap to a law's pole:
-S''/S' = 2/gap for the Jop law).  Where that is above MARGINAL_FREE of the root (the
-coarse root is off by more than ~3e-8), the update is evaluated and stepped again."""
+as errormodel.NEWTON_MODEL_SAFETY times the quadratic model step^2 / min(e, mu_max -
+mu_s - e) (sigma's slope varies on the scale of the excess, and of the gap to a law's
+pole: S''/S' = 2/gap for the Jop law).  Where that is above MARGINAL_FREE of the root
+(the coarse root is off by more than ~3e-8), the update is evaluated and stepped
+again."""
 
 
 def marginal_root(make: MakeAt, mesh: Mesh, fine: int, e_c: float, near: Eigen, top: float, truncation: float = 0.0
                   ) -> MarginalRoot:
     """From the coarse root ``e_c`` (eigenpair ``near``) on ``mesh``: a Newton step on
-    degree ``fine`` (two while the first's remainder is not negligible: MARGINAL_FREE);
+    degree ``fine``, evaluated and repeated (up to three more) while its remainder is
+    not negligible (MARGINAL_FREE);
     error SAFETY * (|fine - coarse root| + the remainder of the unevaluated step +
     truncation (relative to the terms' size) + rounding, over the slope).  The coarse
     degree is a second solve (its own quadrature too), so the difference sees both the
@@ -413,7 +414,7 @@ def marginal_root(make: MakeAt, mesh: Mesh, fine: int, e_c: float, near: Eigen, 
     e_f = at - f.value / s
     for _ in range(3):
         step = e_f - at
-        remainder = MARGINAL_REMAINDER * step * step / min(e_f, top - e_f)
+        remainder = em.NEWTON_MODEL_SAFETY * step * step / min(e_f, top - e_f)
         if remainder <= MARGINAL_FREE * e_f:
             break
         at = e_f

@@ -137,26 +137,24 @@ def _on_nodes(name: str, val, shape: tuple[int, ...]) -> np.ndarray:
 
 
 @lru_cache(maxsize=256)
-def _free_block_gather(E: int, N: int, start: int, stop: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _free_block_gather(E: int, N: int, start: int, stop: int) -> tuple[np.ndarray, np.ndarray]:
     """For E element blocks (E, N+1, N+1) of degree N, flat, and the free nodes
     start:stop: (source, destination) of every sub-diagonal entry kept in the lower
-    banded storage (N+1, stop - start), flat (:func:`_free_band_gather`), and (source,
-    node) of every diagonal entry (summed at the nodes: shared end nodes)."""
+    banded storage (N+1, stop - start), flat (:func:`_free_band_gather`)."""
     d, i = _band_index(N)
     take, put = _free_band_gather(E, N, start, stop)
     src = (np.arange(E)[:, None] * (N + 1) ** 2 + (i + d) * (N + 1) + i).ravel()[take]
-    j = np.arange(N + 1)
-    dsrc = (np.arange(E)[:, None] * (N + 1) ** 2 + j * (N + 2)).ravel()
-    dnode = (np.arange(E)[:, None] * N + j).ravel()
-    for a in (src, dsrc, dnode):
-        a.setflags(write=False)
-    return src, put, dsrc, dnode
+    src.setflags(write=False)
+    return src, put
 
 
 def _assembled(v: np.ndarray, N: int) -> np.ndarray:
     """(..., E, N+1) element-node values of degree-N elements summed onto the
-    (..., E N + 1) global nodes (an element's last node is the next one's first)."""
+    (..., E N + 1) global nodes (an element's last node is the next one's first):
+    one mesh by np.bincount (the fastest for one), a stack by slices."""
     lead, E = v.shape[:-2], v.shape[-2]
+    if not lead:
+        return np.bincount(_node_index(E, N).ravel(), weights=v.ravel(), minlength=E * N + 1)
     out = np.empty((*lead, E * N + 1))
     out[..., :-1] = v[..., :N].reshape(*lead, E * N)  # each element's first N nodes: distinct
     out[..., -1] = 0.0
@@ -407,11 +405,8 @@ class Form:
             self.Ke = (float(p) / h)[:, None, None] * _unit_stiffness(N)[None]
         else:
             self.Ke = (R.DT[None, :, :] * (R.w[None, :] * self.p / h[:, None])[:, None, :]) @ R.D
-        nodes = self.idx.ravel()
-        wqq = (wq * self.q).ravel()
-        self.qd = np.bincount(nodes, weights=wqq, minlength=n)
-        self.qabs = np.bincount(nodes, weights=np.abs(wqq), minlength=n)
-        self.rd = np.bincount(nodes, weights=(wq * self.r).ravel(), minlength=n)
+        wqq = wq * self.q
+        self.qd, self.qabs, self.rd = _assembled(wqq, N), _assembled(np.abs(wqq), N), _assembled(wq * self.r, N)
         self.bd = np.zeros(n)
         self.bd[0] += left.robin
         self.bd[-1] += right.robin
@@ -425,10 +420,8 @@ class Form:
         new = object.__new__(Form)
         new.__dict__.update(self.__dict__)
         new.q = _on_nodes("q", q, self.q.shape)
-        wq = (self.wq * new.q).ravel()
-        nodes, n = self.idx.ravel(), self.mesh.size
-        new.qd = np.bincount(nodes, weights=wq, minlength=n)
-        new.qabs = np.bincount(nodes, weights=np.abs(wq), minlength=n)
+        wq, N = self.wq * new.q, self.mesh.order
+        new.qd, new.qabs = _assembled(wq, N), _assembled(np.abs(wq), N)
         return new
 
     # ---------------------------------------------------------------- matrices
@@ -477,11 +470,10 @@ class Form:
             E, N = self.mesh.elements, self.mesh.order
             start, stop = self._free_range()
             m = stop - start
-            src, put, dsrc, dnode = _free_block_gather(E, N, start, stop)
-            flat = self.Ke.ravel()
+            src, put = _free_block_gather(E, N, start, stop)
             K = np.zeros((N + 1) * m)
-            K[put] = flat[src]
-            K[:m] = np.bincount(dnode, weights=flat[dsrc], minlength=E * N + 1)[start:stop]
+            K[put] = self.Ke.ravel()[src]
+            K[:m] = _assembled(np.diagonal(self.Ke, axis1=1, axis2=2), N)[start:stop]
             K = K.reshape(N + 1, m)
             self._Kbf = K
         return K
@@ -582,7 +574,7 @@ class FormFamily:
     def __init__(self, form: Form, b) -> None:
         self.form = form
         self.b = np.broadcast_to(np.asarray(b, float), form.q.shape)
-        self.bdiag = np.bincount(form.idx.ravel(), weights=(form.wq * self.b).ravel(), minlength=form.mesh.size)
+        self.bdiag = _assembled(form.wq * self.b, form.mesh.order)
         self.bfree = self.bdiag[form.free]
         self.mass = form.mass()
         self.ab0 = form.banded(0.0) if form.mesh.elements >= 2 else None
@@ -959,8 +951,7 @@ def _bisect_shift(chol, lo: float, c_lo, hi: float, done) -> tuple:
 def _apply(form: Form, g: np.ndarray) -> np.ndarray:
     """a g (matrix-free, element by element) for a full nodal vector g."""
     ge = g[form.idx]
-    out = np.bincount(form.idx.ravel(), weights=np.einsum("eij,ej->ei", form.Ke, ge).ravel(),
-                      minlength=form.mesh.size)
+    out = _assembled(np.einsum("eij,ej->ei", form.Ke, ge), form.mesh.order)
     return out + (form.qd + form.bd) * g
 
 
