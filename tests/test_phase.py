@@ -3,6 +3,7 @@ coordinate, one mesh per size row) against growth rates made by another method
 (tests/data/growth.csv: the thesis' closed forms with mu_s shifted by lambda, in
 mpmath; make_growth_references.py) and against the generic solver."""
 
+import functools
 import math
 
 import numpy as np
@@ -330,21 +331,43 @@ def test_coarse_difference_bounds_the_coarse_space(bc):
         assert abs(fine.value - exact) <= diff
 
 
-@pytest.mark.parametrize("fraction", [0.85, 1.5])  # 1.5: the first shift fails, bisection takes over
-@pytest.mark.parametrize("bc", ["neumann", "dirichlet"])
-def test_lowest_inverse_is_the_lowest_eigenvalue(bc, fraction, monkeypatch):
-    """Against a dense generalized eigensolve (scipy.linalg.eigh), on a graded mesh."""
-    import scipy.linalg as sla
-
+def _graded_form(bc: str) -> Form:
     from flowthreshold.numerics import sem
 
-    monkeypatch.setattr(sem, "SHIFT_FRACTION", fraction)
     end = NATURAL if bc == "neumann" else sem.DIRICHLET
     m = Mesh(np.array([0.0, 0.01, 0.05, 0.3, 1.5, 6.0]), 12)
     x = m.element_nodes()
-    f = Form(m, 1.0 + 0.2 * x, 30.0 * np.expm1(0.4 * x), 2.0 + np.sin(x), end, sem.DIRICHLET)
-    ref = sla.eigh(f.dense(), np.diag(f.mass()), eigvals_only=True)[0]
-    got = sem.lowest_inverse(f, upper=10.0 * ref)
+    return Form(m, 1.0 + 0.2 * x, 30.0 * np.expm1(0.4 * x), 2.0 + np.sin(x), end, sem.DIRICHLET)
+
+
+@functools.cache
+def _lowest_of_the_dense_pencil(bc: str) -> float:
+    """The lowest eigenvalue of the discrete pencil (K, diag M) in mpmath at 30 digits
+    (M^-1/2 K M^-1/2, mpmath.eigsy): scipy.linalg.eigh of this graded pencil is itself
+    only good to ~2e-12 (measured: 1.8e-12 off, the symmetric scaled eigvalsh 3.3e-12)."""
+    import mpmath as mp
+
+    f = _graded_form(bc)
+    K, M = f.dense(), f.mass()
+    with mp.workdps(30):
+        n = K.shape[0]
+        root = [mp.sqrt(mp.mpf(float(v))) for v in M]
+        S = mp.matrix(n)
+        for i in range(n):
+            for j in range(n):
+                S[i, j] = mp.mpf(float(K[i, j])) / (root[i] * root[j])
+        return float(min(mp.eigsy(S, eigvals_only=True)))
+
+
+@pytest.mark.parametrize("fraction", [0.85, 1.5])  # 1.5: the first shift fails, bisection takes over
+@pytest.mark.parametrize("bc", ["neumann", "dirichlet"])
+def test_lowest_inverse_is_the_lowest_eigenvalue(bc, fraction, monkeypatch):
+    """Against the dense pencil's lowest eigenvalue in mpmath, on a graded mesh."""
+    from flowthreshold.numerics import sem
+
+    monkeypatch.setattr(sem, "SHIFT_FRACTION", fraction)
+    ref = _lowest_of_the_dense_pencil(bc)
+    got = sem.lowest_inverse(_graded_form(bc), upper=10.0 * ref)
     assert got.value == pytest.approx(ref, rel=1e-12)
     assert sem.nodeless(got.vector)
 
