@@ -192,6 +192,36 @@ def test_phase_rows_of_a_uniform_layer_are_the_closed_form(config, kw):
                 assert P.resolution[i, j] == 0 and P.status[i][j] == "ok"
 
 
+def test_airy_prime_ratio_within_its_bound():
+    """Ai'(x)/Bi'(x) and its derivative x/(pi Bi'^2) on x >= 0 (cephes, the Taylor window
+    about 1.55, the asymptotic series beyond 10) against mpmath at 30 digits: the ratio
+    within its own error bound on 0 < x < 64 (it underflows beyond ~65), that bound
+    AIRY_RATIO_ULPS + 3 zeta ulp up to 10 and below 1e-9 beyond, the derivative within
+    3x it (it enters only the slope)."""
+    import mpmath as mp
+
+    from flowthreshold.numerics import errormodel as em
+    from flowthreshold.numerics.special import airy_prime_ratio
+
+    x = np.concatenate([np.linspace(1e-4, 3.0, 151), np.linspace(3.0, 12.0, 91), np.linspace(12.0, 64.0, 53)])
+    r, q, rel = airy_prime_ratio(x)
+    with mp.workdps(30):
+        ref = [(mp.airyai(v, 1) / mp.airybi(v, 1), v / (mp.pi * mp.airybi(v, 1) ** 2)) for v in map(mp.mpf, x)]
+    er = np.array([float(abs(a / b - 1)) for a, (b, _) in zip(r, ref, strict=True)])
+    eq = np.array([float(abs(a / b - 1)) for a, (_, b) in zip(q, ref, strict=True)])
+    assert np.all(er <= rel)
+    assert np.all(eq <= 3.0 * rel)
+    zeta = (2.0 / 3.0) * x ** 1.5
+    assert np.all(rel[x <= 10] <= em.EPS * (em.AIRY_RATIO_ULPS + 3.0 * zeta[x <= 10]) * (1 + 1e-12))
+    assert np.all(rel[x > 10] <= 1e-9) and np.all(r[x > 10] < 0)
+    # a mixed array takes both branches elementwise, as each alone does
+    mixed = airy_prime_ratio(np.array([0.5, 1.5, 11.0, 400.0]))
+    alone = [airy_prime_ratio(np.array([v])) for v in (0.5, 1.5, 11.0, 400.0)]
+    for k in range(3):
+        assert np.array_equal(mixed[k], np.concatenate([a[k] for a in alone]))
+    assert mixed[0][3] == 0.0 and mixed[1][3] == 0.0  # underflows to 0, not to NaN
+
+
 @pytest.mark.parametrize("neumann", [True, False])
 def test_chute_characteristic_slope_is_the_derivative(neumann):
     """The chute's Newton iteration and error estimate use d/de of eq. 3.19 in closed
@@ -200,11 +230,11 @@ def test_chute_characteristic_slope_is_the_derivative(neumann):
 
     s = np.array([0.01, 1.2, 30.0, 4e3, 1e6])
     e = np.array([0.25, 0.2, 0.03, 1e-3, 2e-5])
-    F, terms, dF = _G_slope(e, s, 0.272, neumann)
+    F, noise, dF = _G_slope(e, s, 0.272, neumann)
     h = 1e-5 * e
     fd = (_G(e + h, s, 0.272, neumann)[0] - _G(e - h, s, 0.272, neumann)[0]) / (2 * h)
     assert np.allclose(F, _G(e, s, 0.272, neumann)[0], rtol=0, atol=0)
-    assert np.allclose(terms, _G(e, s, 0.272, neumann)[1], rtol=0, atol=0)
+    assert np.allclose(noise, _G(e, s, 0.272, neumann)[1], rtol=0, atol=0)
     assert np.all(np.abs(dF / fd - 1) < 1e-7)
 
 

@@ -10,14 +10,15 @@ smallest root of (thesis eq. 3.19)
           \mathrm{Ai}'(s_0)\mathrm{Bi}(s_1) - \mathrm{Bi}'(s_0)\mathrm{Ai}(s_1) = 0
           \quad\text{(Dirichlet)}.
 
-``closed``: the equation divided by Bi'(s0), with Ai'(s0)/Bi'(s0) =
-(eAi'/eBi') exp(-4/3 s0^{3/2}) from scipy's *scaled* Airy functions (set to 0
-where the exponential underflows), the unscaled ones on the oscillatory side
-s1 <= 0 (``airye`` is NaN there); the unknown is the excess e = mu_w - mu_s,
+``closed``: the equation divided by Bi'(s0), with Ai'(s0)/Bi'(s0) from
+numerics.special.airy_prime_ratio (cephes below s0 = 10, the asymptotic series
+beyond, 0 where it underflows; scipy's scaled ``airye`` is 3-10x slower and off
+by up to 200 ulp on [1, 2]), scipy's Airy functions on the oscillatory side
+s1 <= 0; the unknown is the excess e = mu_w - mu_s,
 so s1 = -e/c keeps full relative precision at large W.  The first sign change
 on a geometric grid of e (ratio 1.3, below the >= 1.7x gap to the second root)
-is refined by Brent's method.  Error: the function's rounding noise over its
-slope plus the bracket (errormodel).  Below W/(A d) ~ 0.1 the two terms cancel
+is refined by Brent's method.  Error: the function's rounding bound (its terms'
+rounding and the ratio's own error) over its slope plus the bracket (errormodel).  Below W/(A d) ~ 0.1 the two terms cancel
 to ~10 digits and ``auto`` moves on to ``mpmath``.
 """
 
@@ -34,7 +35,7 @@ from ..numerics import errormodel as em
 from ..numerics import roots
 from ..numerics.pencil import LAW_ORDERS, LAW_TOP, coarse_root, family_row_within, law_row, marginal_root
 from ..numerics.sem import DIRICHLET, NATURAL, Form, Mesh, geometric_edges, graded_into
-from ..numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1, mp_root
+from ..numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1, airy_prime_ratio, mp_root, scipy_airy
 from .base import LAW_NODE_START, Configuration, Route, Solve, Walls, continued, eigen_route, law_forms, started
 
 _RATIO = 1.3
@@ -54,49 +55,43 @@ def _flips(g: np.ndarray) -> np.ndarray:
 
 
 def _G(e, s, mu_s: float, neumann: bool):
-    """The characteristic function over Bi'(s0), and the size of its terms."""
-    value, terms, _ = _G_slope(e, s, mu_s, neumann)
-    return value, terms
+    """The characteristic function over Bi'(s0), and a bound on its rounding."""
+    value, noise, _ = _G_slope(e, s, mu_s, neumann)
+    return value, noise
 
 
 def _airy_parts(e, s, mu_s: float):
-    """The pieces of _G: with c = (2 mu_w/s)^(2/3), s0 = mu_s/c, s1 = -e/c: r0 = Ai'(s0)/Bi'(s0)
-    and dr0/ds0 = s0/(pi Bi'(s0)^2) (Ai'' = x Ai, Bi'' = x Bi, the Wronskian 1/pi), both
-    scaled so that they underflow to 0 rather than overflow, and Ai, Ai', Bi, Bi' at s1."""
-    from scipy.special import airy, airye
-
+    """The pieces of _G: with c = (2 mu_w/s)^(2/3), s0 = mu_s/c, s1 = -e/c: r0 = Ai'(s0)/Bi'(s0),
+    dr0/ds0 and a bound on r0's relative error (special.airy_prime_ratio: 0 where they
+    underflow), and Ai, Ai', Bi, Bi' at s1."""
     e = np.asarray(e, float)
     mu_w = mu_s + e
     c = np.cbrt((2.0 * mu_w / s) ** 2)
     s0 = mu_s / c
     s1 = -e / c
-    expo = (4.0 / 3.0) * s0 * np.sqrt(s0)
-    small = expo < 700.0  # beyond, Ai'(s0)/Bi'(s0) underflows to 0 (and airye itself may not be finite)
-    with np.errstate(all="ignore"):
-        _, eaip0, _, ebip0 = airye(np.where(small, s0, 1.0))
-        damp = np.exp(-np.where(small, expo, 0.0))
-        r0 = np.where(small, (eaip0 / ebip0) * damp, 0.0)
-        dr0 = np.where(small, s0 * damp / (math.pi * ebip0 * ebip0), 0.0)
-    return e, mu_w, c, s0, s1, r0, dr0, airy(s1)
+    r0, dr0, rel0 = airy_prime_ratio(s0)
+    return e, mu_w, c, s0, s1, r0, dr0, rel0, scipy_airy()(s1)
 
 
 def _G_slope(e, s, mu_s: float, neumann: bool):
-    """_G (value, size of its terms) and its derivative in e (:func:`_airy_parts`;
-    ds0/de = -(2/3) s0/mu_w, ds1/de = -(1 - (2/3) e/mu_w)/c)."""
-    e, mu_w, c, s0, s1, r0, dr0, (ai1, aip1, bi1, bip1) = _airy_parts(e, s, mu_s)
+    """_G (value, rounding bound: errormodel.FUNCTION_ULPS of its terms plus r0's error beyond
+    that on its term) and its derivative in e (:func:`_airy_parts`; ds0/de = -(2/3) s0/mu_w,
+    ds1/de = -(1 - (2/3) e/mu_w)/c)."""
+    e, mu_w, c, s0, s1, r0, dr0, rel0, (ai1, aip1, bi1, bip1) = _airy_parts(e, s, mu_s)
     dr0 = dr0 * (-(2.0 / 3.0) * s0 / mu_w)
     ds1 = -(1.0 - (2.0 / 3.0) * e / mu_w) / c
     if neumann:
         t1, t2, slope = r0 * bip1, aip1, dr0 * bip1 + (r0 * s1 * bi1 - s1 * ai1) * ds1
     else:
         t1, t2, slope = r0 * bi1, ai1, dr0 * bi1 + (r0 * bip1 - aip1) * ds1
-    return t1 - t2, np.abs(t1) + np.abs(t2), slope
+    a1 = np.abs(t1)  # r0's error beyond the few ulp that FUNCTION_ULPS allows (errormodel.AIRY_RATIO_ULPS)
+    return t1 - t2, em.rounding_function(a1 + np.abs(t2)) + (rel0 - em.AIRY_RATIO_ULPS * em.EPS) * a1, slope
 
 
 def _log_slope(e, s, mu_s: float, neumann: bool):
     """d log e / d log W along the root e(s) of _G (implicit differentiation, -s G_s /
     (e G_e)): ds0/ds = (2/3) s0/s, ds1/ds = (2/3) s1/s at fixed e."""
-    e, mu_w, c, s0, s1, r0, dr0, (ai1, aip1, bi1, bip1) = _airy_parts(e, s, mu_s)
+    e, mu_w, c, s0, s1, r0, dr0, _, (ai1, aip1, bi1, bip1) = _airy_parts(e, s, mu_s)
     de0, ds0 = -(2.0 / 3.0) * s0 / mu_w, (2.0 / 3.0) * s0 / s
     de1, ds1 = -(1.0 - (2.0 / 3.0) * e / mu_w) / c, (2.0 / 3.0) * s1 / s
     if neumann:  # G = r0 Bi'(s1) - Ai'(s1)
@@ -123,7 +118,7 @@ def _hermite(x: np.ndarray, X: np.ndarray, Y: np.ndarray, dY: np.ndarray) -> np.
 @dataclass(frozen=True)
 class NewtonRoots:
     """:func:`_newton_many`'s result per element: the root, its width (the last step
-    or bracket, at least 4 eps of it), the size of _G's terms and its slope at the
+    or bracket, at least 4 eps of it), the bound on _G's rounding and its slope at the
     last evaluation (for the error estimate), and whether the root is proven: a
     Newton step's zero, or a bracket of 16 eps whose ends were both evaluated, with
     opposite signs (not one that closed on an end only assumed to have a sign).  NaN
@@ -131,7 +126,7 @@ class NewtonRoots:
 
     root: np.ndarray
     width: np.ndarray
-    terms: np.ndarray
+    noise: np.ndarray
     slope: np.ndarray
     proven: np.ndarray
 
@@ -145,7 +140,7 @@ def _newton_many(e, lo, hi, flo, s, mu_s: float, neumann: bool, maxiter: int = 6
     steps are below 1e-10 of it, when a step no longer halves, or when the bracket is
     within 16 eps."""
     e, lo, hi = (np.array(v, float) for v in (e, lo, hi))
-    out, width, terms, slope = (np.full(e.size, np.nan) for _ in range(4))
+    out, width, noise, slope = (np.full(e.size, np.nan) for _ in range(4))
     proven = np.zeros(e.size, bool)
     lo_seen, hi_seen = np.zeros(e.size, bool), np.zeros(e.size, bool)
     prev = np.full(e.size, np.inf)
@@ -179,11 +174,11 @@ def _newton_many(e, lo, hi, flo, s, mu_s: float, neumann: bool, maxiter: int = 6
         e[live] = new
         prev[live] = np.where(inside, step, np.inf)
         d = live[done]
-        out[d], terms[d], slope[d] = new[done], T[done], dF[done]
+        out[d], noise[d], slope[d] = new[done], T[done], dF[done]
         proven[d] = stepped[done] | (lo_seen[d] & hi_seen[d])
         width[d] = np.maximum(step[done], 4 * em.EPS * np.abs(new[done]))
         live = live[~done]
-    return NewtonRoots(out, width, terms, slope, proven)
+    return NewtonRoots(out, width, noise, slope, proven)
 
 
 class Chute(Configuration):
@@ -273,15 +268,15 @@ class Chute(Configuration):
         return out, width, below
 
     @staticmethod
-    def _error(e, width, s, mu_s, neu, terms=None, slope=None):
-        """SAFETY x (the root's bracket + the rounding of the function's terms over
-        its slope + the formula's own rounding); ``terms``, ``slope``: _G's at (or
+    def _error(e, width, s, mu_s, neu, noise=None, slope=None):
+        """SAFETY x (the root's bracket + the function's rounding bound over its
+        slope + the formula's own rounding); ``noise``, ``slope``: _G's at (or
         within the last step of) the root, if known."""
-        if terms is None or slope is None:
-            _, terms, slope = _G_slope(e, s, mu_s, neu)
+        if noise is None or slope is None:
+            _, noise, slope = _G_slope(e, s, mu_s, neu)
         slope = np.abs(slope)
         with np.errstate(all="ignore"):
-            noise = em.FUNCTION_ULPS * em.EPS * terms / slope
+            noise = noise / slope
         return em.SAFETY * (width + noise + em.FORMULA_ULPS * em.EPS * e)
 
     def closed_many(self, sizes: np.ndarray, material: Material, walls: Walls) -> list:
@@ -328,7 +323,7 @@ class Chute(Configuration):
         guess = np.exp(_hermite(np.log(W[idx]), np.log(A), np.log(ea), _log_slope(ea, A / material.A, mu_s, neu)))
         guess = np.clip(guess, a[idx], b[idx])
         got = _newton_many(guess, a[idx], b[idx], fa[idx], s[idx], mu_s, neu)
-        err = self._error(got.root, got.width, s[idx], mu_s, neu, got.terms, got.slope)
+        err = self._error(got.root, got.width, s[idx], mu_s, neu, got.noise, got.slope)
         for j, i in enumerate(idx):
             # a bracket that closed on an end never evaluated: the scalar route
             if got.proven[j] and np.isfinite(err[j]) and got.root[j] > 0:

@@ -48,9 +48,20 @@ FORMULA_ULPS = 4.0
 """An explicit formula of a few operations: 4 ulp of the value."""
 
 FUNCTION_ULPS = 10.0
-"""A characteristic function built from special functions (scipy's Airy functions
-are good to a few ulp; 10 ulp of the size of its terms covers two products and a
-difference)."""
+"""A characteristic function built from special functions (scipy's Airy functions on
+the negative axis are good to a few ulp of their envelope; 10 ulp of the size of its
+terms covers two products and a difference)."""
+
+AIRY_RATIO_ULPS = 5.0
+"""Ai'(x)/Bi'(x) on x >= 0 as special.airy_prime_ratio forms it is within
+(AIRY_RATIO_ULPS + 3 zeta) eps, zeta = 2/3 x^1.5 (the exponential's argument is
+rounded), plus twice the series' first neglected term beyond 10.  Measured against
+mpmath (tests/test_physics.py): <= 4.5 ulp below 1, <= 2 on (1, 2.1] (Ai' from its
+Taylor series there, where cephes cancels to 74 ulp and scipy's airye, AMOS, is off
+by up to 200), <= 5.5 up to 4, <= 33 at 10 (bound 68), on the series beyond 10 at
+most 0.76 of the bound.  The first AIRY_RATIO_ULPS are among the few ulp that
+FUNCTION_ULPS allows each special function; a characteristic function adds only
+the rest, (bound - AIRY_RATIO_ULPS eps) x its term."""
 
 QUOTIENT_ULPS = 4.0
 """A Rayleigh quotient summed from n quadrature terms: QUOTIENT_ULPS * eps * sqrt(n)
