@@ -324,10 +324,10 @@ class Chute(Configuration):
         guess = np.clip(guess, a[idx], b[idx])
         got = _newton_many(guess, a[idx], b[idx], fa[idx], s[idx], mu_s, neu)
         err = self._error(got.root, got.width, s[idx], mu_s, neu, got.noise, got.slope)
-        for j, i in enumerate(idx):
-            # a bracket that closed on an end never evaluated: the scalar route
-            if got.proven[j] and np.isfinite(err[j]) and got.root[j] > 0:
-                out[i] = Solve(float(got.root[j]), float(err[j]), "closed", None)
+        # a bracket that closed on an end never evaluated: the scalar route
+        good = got.proven & np.isfinite(err) & (got.root > 0)
+        for i, root, error in zip(idx[good].tolist(), got.root[good].tolist(), err[good].tolist(), strict=True):
+            out[i] = Solve(root, error, "closed", None)
         return out
 
     def growth_rates(self, mu_walls: np.ndarray, size: float, material: Material, walls: Walls, rtol: float

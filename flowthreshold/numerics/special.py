@@ -34,7 +34,7 @@ _TAYLOR_WINDOW = (1.0, 2.1)
 _TAYLOR_AT = 1.55
 _AI_AT = 0.0670133701300650484764133142239  # Ai(1.55) (mpmath, 30 digits)
 _AIP_AT = -0.0920943451479038145997108646631  # Ai'(1.55)
-_TAYLOR_TERMS = 24
+_TAYLOR_TERMS = 21
 
 
 def _taylor_aip() -> tuple[float, ...]:
@@ -79,41 +79,47 @@ def airy_prime_ratio(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     if x.size == 1:  # a root finder's single point: the same arithmetic on floats
         one = _airy_prime_ratio_one(float(x.reshape(-1)[0]))
         return tuple(np.full(x.shape, v) for v in one)  # type: ignore[return-value]
-    airy = scipy_airy()
+    r, q, rel = np.empty(x.shape), np.empty(x.shape), np.empty(x.shape)
     high = x > AIRY_CEPHES_TOP
     low = ~high  # NaN goes to cephes (and stays NaN)
-    r = q = rel = None
     if np.any(low):
-        xl = np.minimum(x, AIRY_CEPHES_TOP)
-        _, aip, _, bip = airy(xl)
+        xl = x[low]
+        _, aip, _, bip = scipy_airy()(xl)
         window = (xl > _TAYLOR_WINDOW[0]) & (xl <= _TAYLOR_WINDOW[1])
         if np.any(window):
-            h = xl - _TAYLOR_AT
-            taylor = np.zeros_like(xl)
-            for c in _AIP_TAYLOR[::-1]:
-                taylor = taylor * h + c
-            aip = np.where(window, taylor, aip)
-        r, q = aip / bip, xl / (math.pi * bip * bip)
-        rel = em.EPS * (em.AIRY_RATIO_ULPS + 2.0 * xl * np.sqrt(xl))  # 3 zeta
+            aip[window] = _aip_taylor(xl[window] - _TAYLOR_AT)
+        r[low], q[low] = aip / bip, xl / (math.pi * bip * bip)
+        rel[low] = em.EPS * (em.AIRY_RATIO_ULPS + 2.0 * xl * np.sqrt(xl))  # 3 zeta
     if np.any(high):
-        xh = np.maximum(x, AIRY_CEPHES_TOP)
-        zeta = (2.0 / 3.0) * xh * np.sqrt(xh)
-        t = 1.0 / zeta
-        even, odd = np.zeros_like(xh), np.zeros_like(xh)
-        for k in range((_SERIES_TERMS - 1) // 2 * 2, -1, -2):  # P(t) = even(t^2) + t odd(t^2)
-            even = even * (t * t) + _SERIES_V[k]
-            if k + 1 < _SERIES_TERMS:
-                odd = odd * (t * t) + _SERIES_V[k + 1]
-        plus, minus = even + t * odd, even - t * odd
-        with np.errstate(under="ignore"):
-            damp = np.exp(-2.0 * zeta)
-        rh, qh = -0.5 * damp * minus / plus, np.sqrt(xh) * damp / (plus * plus)
-        relh = 2.0 * abs(_SERIES_V[_SERIES_TERMS]) * t ** _SERIES_TERMS + em.EPS * (em.AIRY_RATIO_ULPS + 3.0 * zeta)
-        if r is None:
-            r, q, rel = rh, qh, relh
-        else:
-            r, q, rel = np.where(high, rh, r), np.where(high, qh, q), np.where(high, relh, rel)
+        xh = x[high]
+        r[high], q[high], rel[high] = _airy_series(xh, np.sqrt(xh))
     return r, q, rel
+
+
+def _aip_taylor(h):
+    """Ai'(_TAYLOR_AT + h) from its Taylor series (floats or arrays)."""
+    out = 0.0
+    for c in _AIP_TAYLOR[::-1]:
+        out = out * h + c
+    return out
+
+
+def _airy_series(x, root):
+    """(r, q, the bound on r's relative error) from the asymptotic series, x > AIRY_CEPHES_TOP
+    (floats or arrays; ``root`` = sqrt(x))."""
+    zeta = (2.0 / 3.0) * x * root
+    t = 1.0 / zeta
+    tt = t * t
+    even, odd = 0.0, 0.0
+    for k in range((_SERIES_TERMS - 1) // 2 * 2, -1, -2):  # P(t) = even(t^2) + t odd(t^2)
+        even = even * tt + _SERIES_V[k]
+        if k + 1 < _SERIES_TERMS:
+            odd = odd * tt + _SERIES_V[k + 1]
+    plus, minus = even + t * odd, even - t * odd
+    with np.errstate(under="ignore"):
+        damp = np.exp(-2.0 * zeta)
+    rel = 2.0 * abs(_SERIES_V[_SERIES_TERMS]) * t ** _SERIES_TERMS + em.EPS * (em.AIRY_RATIO_ULPS + 3.0 * zeta)
+    return -0.5 * damp * minus / plus, root * damp / (plus * plus), rel
 
 
 def scipy_airy():
@@ -135,21 +141,9 @@ def _airy_prime_ratio_one(x: float) -> tuple[float, float, float]:
     if not x > AIRY_CEPHES_TOP:
         _, aip, _, bip = scipy_airy()(x)
         if _TAYLOR_WINDOW[0] < x <= _TAYLOR_WINDOW[1]:
-            h, aip = x - _TAYLOR_AT, 0.0
-            for c in _AIP_TAYLOR[::-1]:
-                aip = aip * h + c
+            aip = _aip_taylor(x - _TAYLOR_AT)
         return float(aip / bip), float(x / (math.pi * bip * bip)), em.EPS * (em.AIRY_RATIO_ULPS + 2.0 * x * math.sqrt(x))
-    zeta = (2.0 / 3.0) * x * math.sqrt(x)
-    t = 1.0 / zeta
-    even = odd = 0.0
-    for k in range((_SERIES_TERMS - 1) // 2 * 2, -1, -2):
-        even = even * (t * t) + _SERIES_V[k]
-        if k + 1 < _SERIES_TERMS:
-            odd = odd * (t * t) + _SERIES_V[k + 1]
-    plus, minus = even + t * odd, even - t * odd
-    damp = float(np.exp(-2.0 * zeta))
-    rel = 2.0 * abs(_SERIES_V[_SERIES_TERMS]) * t ** _SERIES_TERMS + em.EPS * (em.AIRY_RATIO_ULPS + 3.0 * zeta)
-    return -0.5 * damp * minus / plus, math.sqrt(x) * damp / (plus * plus), rel
+    return tuple(float(v) for v in _airy_series(x, math.sqrt(x)))  # type: ignore[return-value]
 
 
 def mp_root(make: Callable[[], Callable], e0: float, err0: float, dps: int) -> tuple[float, float]:
