@@ -129,12 +129,14 @@ def plateau(configuration: str | Configuration, sizes: Sequence[float] | np.ndar
 INTERPOLATE_MIN = 40
 """Loci of at least this many points (over more than 1 % in size) are interpolated
 when the configuration's first route asks for it (Route.interpolate)."""
-NODES = (17, 25, 33, 49, 65, 97, 129)
+NODES = (17, 25, 33, 49, 65, 97, 129, 257, 513)
 """Node counts, from the route's Route.node_start for the range; after a count that
 falls short, the one with the fewest nodes not yet solved among those the
 coefficients' decay says suffice (chebfit.needed), the larger of two that cost the
 same: the points of n nodes are among those of 2n - 1, so 25 -> 49 costs 24 more
-solves (as 25 -> 33) where 33 -> 65 costs 32."""
+solves (as 25 -> 33) where 33 -> 65 costs 32.  257 and 513 serve wide loci of many
+points (a chute locus from W = 0.01 A to 1e6: 257 or 513 nodes, its smallest widths
+in mpmath); ``worth`` keeps every count below half the points."""
 CHECKS = 4
 
 

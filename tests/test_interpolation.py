@@ -65,6 +65,22 @@ def test_a_10000_point_locus_meets_the_table(config):
     check.done()
 
 
+@pytest.mark.parametrize("bc", ["neumann", "dirichlet"])
+def test_a_wide_10000_point_chute_locus_is_interpolated_and_meets_the_table(bc):
+    """Chute widths 0.01..1e6 (x A 1e-3, 0.9, 10 x mu_s 1e-3, 0.272, 1): the closed
+    form cancels below W ~ 0.1 A and those nodes are solved in mpmath; the locus is
+    still one interpolant (up to 513 nodes), not 10,000 solves (in mpmath below 0.1 A)."""
+    check = Check(1e-12)
+    counts = []
+    for key, rows in sorted(GROUPS.items()):
+        if key[:3] == ("extreme", "chute", bc):
+            route = _check(rows, 10_000, check)
+            assert "chebyshev interpolation" in route, (key, route)
+            counts.append(int(route.split(",")[-1].split()[0]))
+    check.done()
+    assert len(counts) == 9 and max(counts) > 129  # the wide range needs the larger counts
+
+
 @pytest.mark.parametrize("a", [1.1, 1.03, 1.01, 1.003])
 @pytest.mark.parametrize("n", [17, 33, 65])
 def test_the_tail_bounds_the_interpolation_error_at_slow_decay(a, n):
