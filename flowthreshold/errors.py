@@ -36,6 +36,17 @@ class ConvergenceError(FlowThresholdError, ArithmeticError):
         self.attained = attained
 
 
+class UnresolvedError(ConvergenceError):
+    """The threshold, if there is one, lies above ``where``: in the end of the range
+    (next to a law's pole at mu_max) where the growth rate cannot be resolved to the
+    tolerance.  ``where`` is the parameter value at which the growth rate was shown
+    negative (so a smaller, more stable system's threshold lies above it too)."""
+
+    def __init__(self, message: str, where: float):
+        super().__init__(message)
+        self.where = where
+
+
 class NoThresholdError(FlowThresholdError):
     """There is no flow threshold in the range asked.
 

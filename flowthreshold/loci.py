@@ -11,7 +11,7 @@ import numpy as np
 
 from . import checks, configurations
 from .configurations.base import METHODS, Configuration
-from .errors import ConvergenceError, FlowThresholdError, InputError, NoThresholdError
+from .errors import ConvergenceError, FlowThresholdError, InputError, NoThresholdError, UnresolvedError
 from .materials import DISKS, Material
 from .numerics import errormodel as em
 from .results import Locus, LocusArrays, LocusPoint, PhaseGrid, PlateauLocus
@@ -66,6 +66,7 @@ def locus(configuration: str | Configuration, sizes: Sequence[float] | np.ndarra
                                                           batch[0].resolution), "vectorised", progress)
     route_name = "vectorised" if any(b is not None for b in batch) else "per-point"
     points: list[LocusPoint | None] = [None] * grid.size
+    unresolved: tuple[float, str] | None = None  # the largest size whose threshold is shown above a point
     for done, i in enumerate(np.argsort(-grid, kind="stable").tolist() if inherit else range(grid.size)):
         s = float(grid[i])
         sv = batch[i]
@@ -75,6 +76,10 @@ def locus(configuration: str | Configuration, sizes: Sequence[float] | np.ndarra
         elif r is None and never is not None and s < never:
             points[i] = LocusPoint(s, None, f"no threshold: none at {cfg.size_symbol}/d = {never:g} ({why}), and "
                                    "a smaller system is more stable at every mu_wall")
+        elif r is None and unresolved is not None and s < unresolved[0]:
+            points[i] = LocusPoint(s, None, f"unresolved: at {cfg.size_symbol}/d = {unresolved[0]:g} "
+                                   f"{unresolved[1]}; a smaller system is more stable at every mu_wall, so its "
+                                   "threshold, if any, lies there too")
         elif r is None:
             try:
                 r = result(cfg, s, material, walls, solve(cfg, s, material, walls, method, tol))
@@ -85,6 +90,9 @@ def locus(configuration: str | Configuration, sizes: Sequence[float] | np.ndarra
                 if inherit and (never is None or s > never) and isinstance(exc, NoThresholdError) and \
                         exc.reason == "never":
                     never, why = s, _reason(exc)
+                if inherit and unresolved is None and isinstance(exc, UnresolvedError):
+                    unresolved = (s, f"the growth rate is still negative at mu_wall = "
+                                     f"{material.mu_s + exc.where:.10g}, next to mu_max = {material.law.mu_max:g}")
         if r is not None:
             points[i] = LocusPoint(s, r)
         if progress is not None:

@@ -10,7 +10,7 @@ import math
 
 from . import checks, configurations
 from .configurations.base import METHODS, Configuration, Solve, Walls
-from .errors import ConvergenceError, InputError
+from .errors import ConvergenceError, InputError, UnresolvedError
 from .materials import DISKS, Material
 from .numerics import errormodel as em
 from .numerics import roots
@@ -61,7 +61,7 @@ def solve(cfg: Configuration, size: float, material: Material, walls: Walls, met
             why = (f"is not a method of {cfg.name}" if method not in cfg.methods()
                    else f"does not apply to {cfg.name} with the {material.law.name} law and these walls")
             raise InputError(f"method={method!r} {why}; allowed: auto, {have}")
-    notes, best = [], None
+    notes, best, unresolved = [], None, None
     for route in chosen:
         try:
             s = route.solve(size, material, walls, rtol)
@@ -71,6 +71,8 @@ def solve(cfg: Configuration, size: float, material: Material, walls: Walls, met
             notes.append(f"{route.method}: {exc}")
             if exc.attained is not None:
                 best = exc.attained if best is None else min(best, exc.attained)
+            if isinstance(exc, UnresolvedError):
+                unresolved = exc
             continue
         if s.excess == 0.0 or em.meets(s.error, s.excess, rtol):
             return s
@@ -79,8 +81,10 @@ def solve(cfg: Configuration, size: float, material: Material, walls: Walls, met
         notes.append(f"{route.method} attained relative error {rel:.1e}")
         if method != "auto":
             break
-    raise ConvergenceError(f"{cfg.name} at {cfg.size_symbol}/d={size:g}: no route met rtol={rtol:.1e} "
-                           f"({'; '.join(notes)})", best)
+    message = f"{cfg.name} at {cfg.size_symbol}/d={size:g}: no route met rtol={rtol:.1e} ({'; '.join(notes)})"
+    if unresolved is not None:  # the threshold lies above a shown point: a smaller system's too (loci)
+        raise UnresolvedError(message, unresolved.where)
+    raise ConvergenceError(message, best)
 
 
 def result(cfg: Configuration, size: float, material: Material, walls: Walls, s: Solve) -> ThresholdResult:

@@ -413,6 +413,45 @@ def test_below_a_size_without_a_threshold_there_is_none():
     assert all(p.result.excess > 0 for p in L.points if p.size > proved)
 
 
+@pytest.mark.parametrize("config,size", [("shear-gravity", 0.1), ("annular", 0.3)])
+def test_a_jop_threshold_next_to_the_pole_is_reported_unresolved(config, size):
+    """Neumann wall, glass beads, tiny sizes: the threshold creeps to within 1e-6
+    (mu_2 - mu_s) of mu_2, where the own route steps aside and the generic solver's
+    growth rate cannot be resolved (its steps towards mu_2 took seconds each, then
+    failed).  It says so: UnresolvedError at the point it showed the growth rate
+    negative (a probe at rtol 1e-3), checked here by a growth-rate solve at 1e-8
+    there (no other method reaches it: the row pencils step aside there too); a
+    larger size has its threshold below that point."""
+    from flowthreshold.errors import UnresolvedError
+    from flowthreshold.numerics.pencil import LAW_TOP
+
+    mat = ft.GLASS_BEADS
+    top = mat.law.mu_max - mat.mu_s
+    with pytest.raises(UnresolvedError) as exc:
+        ft.threshold(config, size, mat)
+    assert exc.value.where == pytest.approx(top * (1.0 - LAW_TOP), rel=1e-15)
+    cfg = ft.configurations.get(config)
+    r = ft.growth_rate(cfg.problem(mat.mu_s + exc.value.where, size, mat, cfg.walls()), rtol=1e-8)
+    assert r.growth_rate + r.error_estimate < 0
+    bigger = ft.threshold(config, 4.0 * size, mat)
+    assert 0 < bigger.excess < exc.value.where
+
+
+def test_a_jop_locus_labels_the_sizes_below_an_unresolved_one():
+    """A glass-bead shear-gravity locus down to l = 0.02: one size shows the growth
+    rate negative next to mu_2 (UnresolvedError) and every smaller size inherits that
+    (a smaller system is more stable), without a solve of its own; the others have
+    thresholds, falling with the size."""
+    L = ft.locus("shear-gravity", np.geomspace(0.02, 2.0, 24), ft.GLASS_BEADS)
+    bad = [p for p in L.points if p.result is None]
+    shown = max(p.size for p in bad)
+    assert 0.05 < shown < 0.2 and "0.6434997384" in next(p.status for p in bad if p.size == shown)
+    assert all(p.status.startswith(f"unresolved: at l/d = {shown:g}") for p in bad if p.size < shown)
+    good = [p.result.excess for p in L.points if p.result is not None]
+    assert len(good) == len(L.points) - len(bad) and all(p.size > shown for p in L.points if p.result is not None)
+    assert np.all(np.diff(good) < 0)
+
+
 @pytest.mark.parametrize("config", ["shear-gravity", "annular", "chute", "incline", "planar-shear"])
 @pytest.mark.parametrize("material", [ft.DISKS, ft.GLASS_BEADS], ids=["disks", "glass-beads"])
 def test_a_smaller_system_is_more_stable_at_every_mu_wall(config, material):

@@ -16,8 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import checks
-from ..errors import ConvergenceError, InputError, NoThresholdError
+from ..errors import ConvergenceError, InputError, NoThresholdError, UnresolvedError
 from ..materials import Material
+from ..numerics.pencil import LAW_TOP
 from ..numerics.sem import End, Form, Mesh
 from ..stability.problem import StabilityProblem
 from ..stability.threshold import Family
@@ -339,7 +340,14 @@ def eigen_solve(cfg: Configuration, size: float, material: Material, walls: Wall
         except (ConvergenceError, NoThresholdError):  # only the start: the generic solver's then
             E = eigen_solve(cfg, size, linear, walls, 1e-6).excess
         top = material.law.mu_max - material.mu_s
-        r = monotone_threshold(fam, (0.0, top * (1.0 - 1e-9)), material.law.excess_for_source(E), rtol)
+        try:
+            r = monotone_threshold(fam, (0.0, top * (1.0 - 1e-9)), material.law.excess_for_source(E), rtol,
+                                   resolvable=top * (1.0 - LAW_TOP) if math.isfinite(top) else None)
+        except UnresolvedError as exc:
+            raise UnresolvedError(f"the threshold, if there is one, lies within {LAW_TOP:g} (mu_max - mu_s) of "
+                                  f"mu_max = {material.law.mu_max:g} (the growth rate is still negative at mu_wall = "
+                                  f"{material.mu_s + exc.where:.10g}), closer to the law's pole than the growth rate "
+                                  "can be resolved", exc.where) from None
     return Solve(r.threshold, r.error_estimate, "eigen", r.resolution)
 
 

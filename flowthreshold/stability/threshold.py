@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import checks
-from ..errors import ConvergenceError, InputError, NoThresholdError
+from ..errors import ConvergenceError, InputError, NoThresholdError, UnresolvedError
 from ..materials import DISKS, Material
 from ..numerics import errormodel as em
 from ..numerics import roots
@@ -362,11 +362,14 @@ this tolerance (a sign: measured on the glass-bead annulus at R = 0.3 d, 0.4 s a
 
 
 def monotone_threshold(family: Family, bracket: tuple[float, float], start: float,
-                       rtol: float = 1e-10) -> ParameterThreshold:
+                       rtol: float = 1e-10, resolvable: float | None = None) -> ParameterThreshold:
     """The threshold of a family whose growth rate increases with p, from a
     start: steps out from ``start`` (Newton steps, at least doubling the
     distance) until lambda changes sign, then Newton in the bracket.  Raises
-    NoThresholdError when lambda keeps its sign up to an end of ``bracket``."""
+    NoThresholdError when lambda keeps its sign up to an end of ``bracket``;
+    UnresolvedError when it is negative at ``resolvable`` but not shown so at the
+    upper end (the growth rate above ``resolvable`` is too stiff to resolve: a law's
+    pole, where the steps towards the end measured seconds each and then failed)."""
     lo, hi = bracket
     coarse = min(1e-6, 100 * rtol)
 
@@ -394,6 +397,15 @@ def monotone_threshold(family: Family, bracket: tuple[float, float], start: floa
             lq, lerr = math.nan, math.nan
         if lq + lerr < 0:
             raise never(lq)
+        if resolvable is not None and p < resolvable < hi:
+            try:
+                lr, lrerr, _, _ = _lam(family, resolvable, PROBE_RTOL)
+            except (ConvergenceError, InputError):
+                lr, lrerr = math.nan, math.nan
+            if lr + lrerr < 0:
+                raise UnresolvedError(f"the growth rate is still negative at {family.name}={resolvable:.10g} "
+                                      f"(lambda = {lr:.4g}): the threshold, if any, lies above it, where the growth "
+                                      "rate cannot be resolved", resolvable)
         # up towards hi, the remaining distance shrinking tenfold a step (the field may be stiff
         # near hi: a Jop source near mu_2), until the growth rate turns positive or hi is reached
         q = p
