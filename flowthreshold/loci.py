@@ -143,7 +143,7 @@ falls short, the one with the fewest nodes not yet solved among those the
 coefficients' decay says suffice (chebfit.needed), the larger of two that cost the
 same: the points of n nodes are among those of 2n - 1, so 25 -> 49 costs 24 more
 solves (as 25 -> 33) where 33 -> 65 costs 32.  257 and 513 serve wide loci of many
-points (a chute locus from W = 0.01 A to 1e6: 257 or 513 nodes, its smallest widths
+points (a chute locus over W/d = 0.01..1e6: 257 or 513 nodes, its widths below 0.1 A
 in mpmath); ``worth`` keeps every count below half the points."""
 CHECKS = 4
 
