@@ -355,6 +355,21 @@ def test_expression_parameters():
         eigen_study(field="mu_w/(1+x)", domain=(0.0, 5.0))
 
 
+def test_a_mode_at_the_edge_of_the_continuum_is_answered():
+    """Annular shear at R = 0.18 d (R/A = 0.2), far below its threshold (9.5): the
+    lowest eigenvalues cluster at the continuum's edge -mu_s, where the banded block
+    inverse iteration did not settle (mu_wall 0.37..0.57 failed); the dense eigensolve
+    takes over.  Each answer is the edge itself (no bound state) or a state bound by
+    less than the next one's, rising with mu_wall, within 1e-6 of the edge."""
+    cfg = ft.configurations.get("annular")
+    mu_s = ft.DISKS.mu_s
+    got = [ft.growth_rate(cfg.problem(mw, 0.18329807108324356, ft.DISKS, cfg.walls()), rtol=1e-8)
+           for mw in (0.3734, 0.5709, 0.6038)]
+    lam = [r.growth_rate for r in got]
+    assert "no bound state" in got[0].message and lam[0] == pytest.approx(-mu_s, abs=got[0].error_estimate)
+    assert all(r.converged for r in got[1:]) and lam[0] < lam[1] < lam[2] < -mu_s + 1e-6
+
+
 def test_convergence_failure_is_never_called_converged():
     """A tolerance below what double precision reaches says so, with what it attained."""
     with pytest.raises(ConvergenceError) as exc:

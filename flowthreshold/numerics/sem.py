@@ -38,6 +38,10 @@ from .errormodel import EPS
 from .lapack import lapack as _lapack
 
 DENSE_MAX = 160
+DENSE_FALLBACK_MAX = 3000
+"""Where the banded block inverse iteration does not settle (the lowest eigenvalues
+clustered at the edge of a continuous spectrum), a dense eigensolve up to this many
+unknowns takes over."""
 """Above this many unknowns the banded solver is used (dense eigh is O(n^3))."""
 
 
@@ -795,7 +799,12 @@ def lowest(form: Form, k: int = 2, polish: bool = True) -> Eigen:
     k = max(1, min(k, n))
     if n <= DENSE_MAX:
         return _lowest_dense(form, k, polish)
-    return _lowest_banded(form, k)
+    try:
+        return _lowest_banded(form, k)
+    except ConvergenceError:
+        if n > DENSE_FALLBACK_MAX:
+            raise
+        return _lowest_dense(form, k, polish)  # clustered lowest eigenvalues (a continuum's edge): all at once
 
 
 def _lowest_dense(form: Form, k: int, polish: bool) -> Eigen:
