@@ -38,10 +38,11 @@ from .errormodel import EPS
 from .lapack import lapack as _lapack
 
 DENSE_MAX = 160
-DENSE_FALLBACK_MAX = 3000
+DENSE_FALLBACK_MAX = 1600
 """Where the banded block inverse iteration does not settle (the lowest eigenvalues
 clustered at the edge of a continuous spectrum), a dense eigensolve up to this many
-unknowns takes over."""
+unknowns takes over (0.07 s at 800, 0.45 s at 1,600, 3.6 s at 3,000, one thread: a
+growth rate may take it in each of its adaptation rounds)."""
 """Above this many unknowns the banded solver is used (dense eigh is O(n^3))."""
 
 
