@@ -137,7 +137,7 @@ def plateau(configuration: str | Configuration, sizes: Sequence[float] | np.ndar
 INTERPOLATE_MIN = 40
 """Loci of at least this many points (over more than 1 % in size) are interpolated
 when the configuration's first route asks for it (Route.interpolate)."""
-NODES = (17, 25, 33, 49, 65, 97, 129, 257, 513)
+NODES = (17, 21, 25, 33, 41, 49, 65, 97, 129, 257, 513)
 """Node counts, from the route's Route.node_start for the range; after a count that
 falls short, the one with the fewest nodes not yet solved among those the
 coefficients' decay says suffice (chebfit.needed), the larger of two that cost the

@@ -66,6 +66,17 @@ def test_a_10000_point_locus_meets_the_table(config):
 
 
 @pytest.mark.parametrize("bc", ["neumann", "dirichlet"])
+@pytest.mark.parametrize("lo,hi", [(5.0, 500.0), (1.0, 100.0), (10.0, 1000.0)])
+def test_a_shear_gravity_locus_over_a_factor_100_takes_21_nodes_and_meets_the_table(bc, lo, hi):
+    """ShearGravity.node_start: 21 nodes for ranges up to e^5 (the bench's 5..500)."""
+    rows = [r for r in GROUPS[("table", "shear-gravity", bc, "0.272", "0.9", "")] if lo <= float(r["size"]) <= hi]
+    check = Check(1e-12)
+    route = _check(rows, 200, check)
+    check.done()
+    assert len(rows) >= 8 and route == "chebyshev interpolation in log(size), 21 nodes"
+
+
+@pytest.mark.parametrize("bc", ["neumann", "dirichlet"])
 def test_a_wide_10000_point_chute_locus_is_interpolated_and_meets_the_table(bc):
     """Chute widths 0.01..1e6 (x A 1e-3, 0.9, 10 x mu_s 1e-3, 0.272, 1): the closed
     form cancels below W ~ 0.1 A and those nodes are solved in mpmath; the locus is

@@ -144,6 +144,9 @@ def _uniform_elements(U: float) -> int:
 class SemiInfinite(Configuration):
     """Base of annular and shear-gravity (see the module docstring)."""
 
+    node_start: tuple[tuple[float, int], ...] = Route.node_start
+    """Route.node_start of the linear-law loci (the Route default)."""
+
     outer: Outer | None = None
 
     # a subclass gives the pencil in u, its decay exponent and scales, and its closed form
@@ -494,8 +497,8 @@ class SemiInfinite(Configuration):
                           interpolate=True,
                           node_start=LAW_NODE_START),
                     eigen_route(self))
-        return (Route("spectral", self.spectral, self.spectral_many, interpolate=True), Route("mpmath", self.mpmath),
-                eigen_route(self))
+        return (Route("spectral", self.spectral, self.spectral_many, interpolate=True, node_start=self.node_start),
+                Route("mpmath", self.mpmath), eigen_route(self))
 
     def methods(self) -> tuple[str, ...]:
         return ("spectral", "mpmath", "eigen")

@@ -18,6 +18,8 @@ Z = (b/a) cosh^2 t, a = mu_s, b = mu_w L.  ``mpmath`` evaluates eq. 3.12 with ``
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..materials import Material
@@ -36,6 +38,10 @@ class ShearGravity(SemiInfinite):
     bcs = ("neumann", "dirichlet")
     default_bc = "neumann"
     outer = Outer("depth", "layer depth/d", radius=False)
+    node_start = ((3.0, 17), (5.0, 21), (7.0, 25), (math.inf, 33))
+    """21 nodes up to a range of e^5: with the linear law they met 1e-12 on 36 of 36
+    materials x windows of a factor 100 (A 0.1..3, mu_s 0.05..1, from 0.3..50 d);
+    annular shear missed on 13 of 36 (from size/A <= ~3) and starts at 25."""
 
     def shape(self, x, size):
         return 1.0 / (1.0 + np.asarray(x, float) / size)
