@@ -142,9 +142,10 @@ NODES = (17, 21, 25, 33, 41, 49, 65, 97, 129, 257, 513)
 falls short, the one with the fewest nodes not yet solved among those the
 coefficients' decay says suffice (chebfit.needed), the larger of two that cost the
 same: the points of n nodes are among those of 2n - 1, so 25 -> 49 costs 24 more
-solves (as 25 -> 33) where 33 -> 65 costs 32.  257 and 513 serve wide loci of many
-points (a chute locus over W/d = 0.01..1e6: 257 or 513 nodes, its widths below 0.1 A
-in mpmath); ``worth`` keeps every count below half the points."""
+solves (as 25 -> 33) where 33 -> 65 costs 32.  21 (and 41 after it) is shear with
+gravity's start for ranges up to e^5; 257 and 513 serve wide loci of many points (a
+chute locus over W/d = 0.01..1e6: 257 or 513 nodes, its widths below 0.1 A in
+mpmath); ``worth`` keeps every count below half the points."""
 CHECKS = 4
 
 

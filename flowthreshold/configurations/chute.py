@@ -18,8 +18,9 @@ s1 <= 0; the unknown is the excess e = mu_w - mu_s,
 so s1 = -e/c keeps full relative precision at large W.  The first sign change
 on a geometric grid of e (ratio 1.3, below the >= 1.7x gap to the second root)
 is refined by Brent's method.  Error: the function's rounding bound (its terms'
-rounding and the ratio's own error) over its slope plus the bracket (errormodel).  Below W/(A d) ~ 0.1 the two terms cancel
-to ~10 digits and ``auto`` moves on to ``mpmath``.
+rounding and the ratio's own error) over its slope plus the bracket (errormodel).
+Below W/(A d) ~ 0.1 the two terms cancel to ~10 digits and ``auto`` moves on to
+``mpmath``.
 """
 
 from __future__ import annotations
