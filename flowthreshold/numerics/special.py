@@ -41,7 +41,7 @@ def _taylor_aip() -> tuple[float, ...]:
     """Coefficients of Ai'(1.55 + h) in h, from y'' = x y about 1.55: (n+2)(n+1) a_{n+2} =
     1.55 a_n + a_{n-1} for Ai's own, then the derivative's."""
     a = [_AI_AT, _AIP_AT, 0.5 * _TAYLOR_AT * _AI_AT]
-    for n in range(1, _TAYLOR_TERMS + 1):
+    for n in range(1, _TAYLOR_TERMS - 1):
         a.append((_TAYLOR_AT * a[n] + a[n - 1]) / ((n + 2) * (n + 1)))
     return tuple((n + 1) * a[n + 1] for n in range(_TAYLOR_TERMS))
 
@@ -89,11 +89,16 @@ def airy_prime_ratio(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]
         if np.any(window):
             aip[window] = _aip_taylor(xl[window] - _TAYLOR_AT)
         r[low], q[low] = aip / bip, xl / (math.pi * bip * bip)
-        rel[low] = em.EPS * (em.AIRY_RATIO_ULPS + 2.0 * xl * np.sqrt(xl))  # 3 zeta
+        rel[low] = _ratio_bound((2.0 / 3.0) * xl * np.sqrt(xl))
     if np.any(high):
         xh = x[high]
         r[high], q[high], rel[high] = _airy_series(xh, np.sqrt(xh))
     return r, q, rel
+
+
+def _ratio_bound(zeta):
+    """The bound on the ratio's rounding: (errormodel.AIRY_RATIO_ULPS + 3 zeta) eps."""
+    return em.EPS * (em.AIRY_RATIO_ULPS + 3.0 * zeta)
 
 
 def _aip_taylor(h):
@@ -118,7 +123,7 @@ def _airy_series(x, root):
     plus, minus = even + t * odd, even - t * odd
     with np.errstate(under="ignore"):
         damp = np.exp(-2.0 * zeta)
-    rel = 2.0 * abs(_SERIES_V[_SERIES_TERMS]) * t ** _SERIES_TERMS + em.EPS * (em.AIRY_RATIO_ULPS + 3.0 * zeta)
+    rel = 2.0 * abs(_SERIES_V[_SERIES_TERMS]) * t ** _SERIES_TERMS + _ratio_bound(zeta)
     return -0.5 * damp * minus / plus, root * damp / (plus * plus), rel
 
 
@@ -142,7 +147,7 @@ def _airy_prime_ratio_one(x: float) -> tuple[float, float, float]:
         _, aip, _, bip = scipy_airy()(x)
         if _TAYLOR_WINDOW[0] < x <= _TAYLOR_WINDOW[1]:
             aip = _aip_taylor(x - _TAYLOR_AT)
-        return float(aip / bip), float(x / (math.pi * bip * bip)), em.EPS * (em.AIRY_RATIO_ULPS + 2.0 * x * math.sqrt(x))
+        return float(aip / bip), float(x / (math.pi * bip * bip)), _ratio_bound((2.0 / 3.0) * x * math.sqrt(x))
     return tuple(float(v) for v in _airy_series(x, math.sqrt(x)))  # type: ignore[return-value]
 
 

@@ -379,6 +379,13 @@ def monotone_threshold(family: Family, bracket: tuple[float, float], start: floa
         except InputError as exc:  # the field near an end of the bracket is beyond the mesh's reach
             raise ConvergenceError(f"the growth rate at {family.name}={q:.6g} could not be resolved ({exc})") from None
 
+    def probe(q: float) -> tuple[float, float]:  # lambda and its error to PROBE_RTOL (NaN if unresolved)
+        try:
+            lam, err, _, _ = _lam(family, q, PROBE_RTOL)
+        except (ConvergenceError, InputError):
+            return math.nan, math.nan
+        return lam, err
+
     def never(lam_hi: float) -> NoThresholdError:  # the growth rate is negative at hi
         return NoThresholdError(f"the growth rate stays negative up to {family.name}={hi:.6g} "
                                 f"(lambda = {lam_hi:.4g} there): no threshold in the law's range", "never", lam_hi, hi)
@@ -391,17 +398,11 @@ def monotone_threshold(family: Family, bracket: tuple[float, float], start: floa
         # the far end first, for its sign only (PROBE_RTOL: a field stiff near hi, a Jop
         # source near mu_2, costs seconds at 1e-6): negative there, lambda is negative
         # on the whole bracket (it increases)
-        try:
-            lq, lerr, _, _ = _lam(family, hi, PROBE_RTOL)
-        except (ConvergenceError, InputError):
-            lq, lerr = math.nan, math.nan
+        lq, lerr = probe(hi)
         if lq + lerr < 0:
             raise never(lq)
         if resolvable is not None and p < resolvable < hi:
-            try:
-                lr, lrerr, _, _ = _lam(family, resolvable, PROBE_RTOL)
-            except (ConvergenceError, InputError):
-                lr, lrerr = math.nan, math.nan
+            lr, lrerr = probe(resolvable)
             if lr + lrerr < 0:
                 raise UnresolvedError(f"the growth rate is still negative at {family.name}={resolvable:.10g} "
                                       f"(lambda = {lr:.4g}): the threshold, if any, lies above it, where the growth "
