@@ -21,6 +21,7 @@ from . import checks, configurations
 from .configurations.base import Configuration, Walls
 from .errors import FlowThresholdError, InputError, NoFlowError, NoThresholdError
 from .materials import DISKS, Material
+from .numerics.pencil import LAW_END
 from .results import FlowCurve, FlowPoint, FlowResult
 from .thresholds import default_rtol, solve, walls_for
 
@@ -56,7 +57,7 @@ class _Setting:
         self.resolved: Any = None  # steady.solver.Resolved: the mesh of the last solve, reused
         self._onset: tuple[float, float] | None = None
         top = material.law.mu_max - material.mu_s
-        self.e_max = top * (1.0 - 1e-9) if math.isfinite(top) else LINEAR_EXCESS_MAX
+        self.e_max = top * (1.0 - LAW_END) if math.isfinite(top) else LINEAR_EXCESS_MAX
 
     @property
     def threshold(self) -> float:

@@ -370,6 +370,29 @@ def test_a_mode_at_the_edge_of_the_continuum_is_answered():
     assert all(r.converged for r in got[1:]) and lam[0] < lam[1] < lam[2] < -mu_s + 1e-6
 
 
+def test_a_weakly_bound_mode_whose_tail_rounding_crosses_zero_is_answered():
+    """Shear with gravity, Dirichlet wall, l = 0.01 d: a state bound by ~3e-6 below
+    a continuum edge whose next eigenvalue is 3e-6 further down.  Its eigenvector's
+    long tail carries rounding of ~1e-6 of its peak (the error grows as 1/gap), which
+    crossed the ground-state test's 1e-6 at mu_wall 0.3434 and 0.3947: those failed
+    as "interior zero".  The Cholesky factor just below the eigenvalue now certifies
+    it the lowest.  Each is answered, bound, and the rates rise with mu_wall (S rises
+    with it at every depth), the certified ones between their neighbours."""
+    cfg = ft.configurations.get("shear-gravity")
+    walls = cfg.walls("dirichlet")
+    mus = (0.3263157894736842, 0.34342105263157896, 0.3605263157894737, 0.37763157894736843, 0.39473684210526316,
+           0.4118421052631579)
+    got = [ft.growth_rate(cfg.problem(mw, 0.01, ft.DISKS, walls), rtol=1e-8) for mw in mus]
+    lam = np.array([r.growth_rate for r in got])
+    err = np.array([r.error_estimate for r in got])
+    assert all(r.converged for r in got)
+    assert np.all(np.diff(lam) > err[1:] + err[:-1])
+    assert np.all(lam > -ft.DISKS.mu_s) and np.all(lam < -ft.DISKS.mu_s + 1e-5)
+    row = ft.phase("shear-gravity", mus, [0.01], bc="dirichlet")
+    assert row.status == (("ok",) * len(mus),)
+    assert np.allclose(row.growth_rate[0], lam, rtol=0, atol=1e-9)
+
+
 def test_convergence_failure_is_never_called_converged():
     """A tolerance below what double precision reaches says so, with what it attained."""
     with pytest.raises(ConvergenceError) as exc:
@@ -428,7 +451,7 @@ def test_below_a_size_without_a_threshold_there_is_none():
     assert all(p.result.excess > 0 for p in L.points if p.size > proved)
 
 
-@pytest.mark.parametrize("config,size", [("shear-gravity", 0.1), ("annular", 0.3)])
+@pytest.mark.parametrize("config,size", [("shear-gravity", 0.1)])
 def test_a_jop_threshold_next_to_the_pole_is_reported_unresolved(config, size):
     """Neumann wall, glass beads, tiny sizes: the threshold creeps to within 1e-6
     (mu_2 - mu_s) of mu_2, where the own route steps aside and the generic solver's
@@ -450,6 +473,30 @@ def test_a_jop_threshold_next_to_the_pole_is_reported_unresolved(config, size):
     assert r.growth_rate + r.error_estimate < 0
     bigger = ft.threshold(config, 4.0 * size, mat)
     assert 0 < bigger.excess < exc.value.where
+
+
+def test_a_jop_growth_rate_negative_at_the_bracket_end_at_a_neumann_wall_is_unresolved():
+    """Annular shear, Neumann wall, glass beads, R = 0.3 d: the growth rate at the
+    bracket's end, 1e-9 (mu_2 - mu_s) below mu_2, is resolved (its mode's long tail
+    once failed the ground-state test, and the point was reported unresolved at 1e-6)
+    and negative.  That is not "no threshold": at a Neumann wall the pole's layer binds
+    a mode as mu_wall -> mu_2, so the verdict is UnresolvedError there, the growth rate
+    rising towards the pole (checked by solves at that point to 1e-5, a finer mesh
+    than the verdict's probe, and at 1e-6 below mu_2 to 1e-8)."""
+    from flowthreshold.errors import UnresolvedError
+    from flowthreshold.numerics.pencil import LAW_END
+
+    mat = ft.GLASS_BEADS
+    top = mat.law.mu_max - mat.mu_s
+    with pytest.raises(UnresolvedError) as exc:
+        ft.threshold("annular", 0.3, mat)
+    assert exc.value.where == pytest.approx(top * (1.0 - LAW_END), rel=1e-15)
+    assert "0.6434999997, 1e-09 (mu_max - mu_s) below mu_max" in str(exc.value)
+    cfg = ft.configurations.get("annular")
+    end = ft.growth_rate(cfg.problem(mat.mu_s + exc.value.where, 0.3, mat, cfg.walls()), rtol=1e-5)
+    inner = ft.growth_rate(cfg.problem(mat.mu_s + top * (1.0 - 1e-6), 0.3, mat, cfg.walls()), rtol=1e-8)
+    assert end.growth_rate + end.error_estimate < 0
+    assert inner.growth_rate + inner.error_estimate < end.growth_rate - end.error_estimate
 
 
 def test_a_jop_locus_labels_the_sizes_below_an_unresolved_one():

@@ -18,7 +18,7 @@ import numpy as np
 from .. import checks
 from ..errors import ConvergenceError, InputError, NoThresholdError, UnresolvedError
 from ..materials import Material
-from ..numerics.pencil import LAW_TOP
+from ..numerics.pencil import LAW_END, LAW_TOP
 from ..numerics.sem import End, Form, Mesh
 from ..stability.problem import StabilityProblem
 from ..stability.threshold import Family
@@ -341,13 +341,28 @@ def eigen_solve(cfg: Configuration, size: float, material: Material, walls: Wall
             E = eigen_solve(cfg, size, linear, walls, 1e-6).excess
         top = material.law.mu_max - material.mu_s
         try:
-            r = monotone_threshold(fam, (0.0, top * (1.0 - 1e-9)), material.law.excess_for_source(E), rtol,
+            r = monotone_threshold(fam, (0.0, top * (1.0 - LAW_END)), material.law.excess_for_source(E), rtol,
                                    resolvable=top * (1.0 - LAW_TOP) if math.isfinite(top) else None)
         except UnresolvedError as exc:
             raise UnresolvedError(f"the threshold, if there is one, lies within {LAW_TOP:g} (mu_max - mu_s) of "
                                   f"mu_max = {material.law.mu_max:g} (the growth rate is still negative at mu_wall = "
                                   f"{material.mu_s + exc.where:.10g}), closer to the law's pole than the growth rate "
                                   "can be resolved", exc.where) from None
+        except NoThresholdError as exc:
+            if exc.reason != "never" or exc.where is None or exc.growth_rate is None:
+                raise
+            # negative at the bracket's end, LAW_END (mu_max - mu_s) short of the pole: at a
+            # Dirichlet wall lambda stays bounded up to mu_max (the mode vanishes at the
+            # pole), so there is none; at a Neumann wall the pole's layer binds a mode as
+            # mu_wall -> mu_max, so one exists, closer to the pole than the bracket reaches
+            at = (f"mu_wall = {material.mu_s + exc.where:.10g}, {LAW_END:g} (mu_max - mu_s) below mu_max = "
+                  f"{material.law.mu_max:g} (lambda = {exc.growth_rate:.4g} there)")
+            if walls.bc == "dirichlet":
+                raise NoThresholdError(f"the growth rate stays negative up to {at}: no threshold below it", "never",
+                                       exc.growth_rate, exc.where) from None
+            raise UnresolvedError(f"the growth rate is still negative at {at}; at a Neumann wall the law's pole "
+                                  "binds a mode as mu_wall -> mu_max: the threshold lies above that, closer to the "
+                                  "pole than the growth rate is solved", exc.where) from None
     return Solve(r.threshold, r.error_estimate, "eigen", r.resolution)
 
 

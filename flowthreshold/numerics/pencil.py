@@ -259,6 +259,9 @@ LAW_ORDERS = (20, 28)
 LAW_TOP = 1e-6
 """The any-law routes leave thresholds within this fraction of (mu_max - mu_s) below
 mu_max, and walls with no threshold below mu_max, to the generic solver."""
+LAW_END = 1e-9
+"""The generic solver's threshold bracket and the flows of a law with a pole end this
+fraction of (mu_max - mu_s) below mu_max: "no threshold" means none below there."""
 
 
 @dataclass(frozen=True)

@@ -971,6 +971,16 @@ def nodeless(g: np.ndarray, tol: float = 1e-6) -> bool:
     return bool(np.all(g >= -tol) or np.all(g <= tol))
 
 
+def ground(form: Form, eig: Eigen, margin: float) -> bool:
+    """Whether ``eig`` is the lowest eigenpair of ``form``: its vector has no
+    interior zero (:func:`nodeless`), or, where rounding in a weakly bound mode's
+    long tail crosses zero beyond that test's 1e-6 (the eigenvector's error grows as
+    1/gap), the Cholesky factor of a - (value - margin) m exists, so no eigenvalue
+    lies below value - margin and the Rayleigh quotient ``eig.value`` is within
+    ``margin`` of the lowest (a Sturm count of zero, independent of the vector)."""
+    return nodeless(eig.vector) or _factor(form, eig.value - margin) is not None
+
+
 def lowest_standard(form: Form) -> Eigen:
     """The lowest eigenpair through the standard symmetric form M^-1/2 a M^-1/2
     (LAPACK dsyevr, the lowest eigenvalue only) -- the fast path for meshes without

@@ -29,9 +29,9 @@ from ..numerics.sem import (
     End,
     Form,
     Mesh,
+    ground,
     lowest,
     lowest_continued,
-    nodeless,
     shift_below,
 )
 from . import mesh as meshing
@@ -249,7 +249,7 @@ def _checked(problem, eig, mesh, design, pr, rtol, atol, n_eigs):
     g = fine.vector
     gap = fine.gap
     degenerate = gap <= max(tol, err)
-    if not (nodeless(g) or degenerate):
+    if not (degenerate or ground(fine_form, fine, max(tol, err))):
         raise ConvergenceError("the computed top eigenvector has an interior zero (not the ground state); "
                                "the discretisation is not trustworthy for this field")
     x = fine_form.mesh.nodes()
@@ -378,7 +378,7 @@ def _on_mesh_pair(problem: StabilityProblem, mesh: Mesh, rtol: float, over: floa
     x = mesh.element_nodes()
     scale = max(float(np.max(np.abs(problem.source(x)))), f.scale)
     err = em.estimate(abs(f.value - c.value), em.rounding_quotient(f.scale, f.unknowns, over))
-    if not err <= rtol * max(abs(lam), scale) or not nodeless(f.vector):
+    if not err <= rtol * max(abs(lam), scale) or not ground(ff, f, err):
         return None, c, f
     if problem.infinite and float(np.max(np.abs(f.vector[-(ORDER + CHECK) - 1:]))) > 1e-13:
         return None, c, f

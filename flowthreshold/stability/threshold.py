@@ -26,7 +26,7 @@ from ..errors import ConvergenceError, InputError, NoThresholdError, UnresolvedE
 from ..materials import DISKS, Material
 from ..numerics import errormodel as em
 from ..numerics import roots
-from ..numerics.sem import lowest, nodeless
+from ..numerics.sem import ground, lowest
 from . import mesh as meshing
 from .problem import BC, StabilityProblem
 from .solver import CHECK, ORDER, derivative, form, solve
@@ -168,8 +168,9 @@ def pencil_threshold(family: Family, rtol: float = 1e-10, guess: float | None = 
         prob, pr, d = _design_near(family, p_g, base, rtol)
         m = d.mesh
         for _split in range(12):
-            eig = _pencil_solve(family, prob, m)
-            bad = np.nonzero(_tails(family, prob, m, eig) > tau_g)[0]
+            frm = _pencil_form(family, prob, m)
+            eig = _pencil_solve(family, frm)
+            bad = np.nonzero(frm.tails(eig.vector) > tau_g)[0]
             if bad.size == 0 or m.elements + bad.size > meshing.MAX_ELEMENTS:
                 break
             m = m.split(bad)
@@ -181,12 +182,13 @@ def pencil_threshold(family: Family, rtol: float = 1e-10, guess: float | None = 
         if settled:
             break
         p_g = p1
-    fine = _pencil_solve(family, prob, m.with_order(ORDER + CHECK))
+    fine_form = _pencil_form(family, prob, m.with_order(ORDER + CHECK))
+    fine = _pencil_solve(family, fine_form)
     diff = abs(fine.value - eig.value)
     cut_bound = math.exp(-2.0 * d.cut_decay) * fine.scale if d.cut is not None else 0.0
     err = em.estimate(diff + cut_bound, em.rounding_quotient(fine.scale, fine.unknowns, d.over_resolution(m)))
     value = fine.value
-    if not nodeless(fine.vector) and fine.gap > err:
+    if fine.gap > err and not ground(fine_form, fine, err):
         raise ConvergenceError("the marginal mode has an interior zero (not the ground state)")
     x = m.with_order(ORDER + CHECK).nodes()
     g = fine.vector.copy()
@@ -229,16 +231,12 @@ def _pencil_form(family: Family, prob: StabilityProblem, m):
     return form(prob, m, q=q, r=r)
 
 
-def _pencil_solve(family: Family, prob: StabilityProblem, m):
+def _pencil_solve(family: Family, frm):
     try:
-        return lowest(_pencil_form(family, prob, m), k=2)
+        return lowest(frm, k=2)
     except ConvergenceError:
         _no_threshold_at_zero(family)
         raise
-
-
-def _tails(family, prob, m, eig):
-    return _pencil_form(family, prob, m).tails(eig.vector)
 
 
 def _no_threshold_at_zero(family: Family) -> None:
