@@ -43,6 +43,13 @@ DENSE_FALLBACK_MAX = 1600
 clustered at the edge of a continuous spectrum), a dense eigensolve up to this many
 unknowns takes over (0.07 s at 800, 0.45 s at 1,600, 3.6 s at 3,000, one thread: a
 growth rate may take it in each of its adaptation rounds)."""
+DENSE_STEPS_1000 = 250
+"""What the dense eigensolve costs in block inverse-iteration steps at 1,000 unknowns
+(measured, one thread: 107 ms against 0.46 ms a step at 960, 294 against 0.64 at
+1,416; it grows as n^2).  Where the dense fallback exists, the iteration hands over
+as soon as its convergence rate, measured over the last 10 steps, says it would not
+settle within that many steps (a cluster at a continuum's edge: 68-490 steps, or
+none in 500, were measured on annular phase rows at R < 0.5 d)."""
 """Above this many unknowns the banded solver is used (dense eigh is O(n^3))."""
 
 
@@ -801,7 +808,7 @@ def lowest(form: Form, k: int = 2, polish: bool = True) -> Eigen:
     if n <= DENSE_MAX:
         return _lowest_dense(form, k, polish)
     try:
-        return _lowest_banded(form, k)
+        return _lowest_banded(form, k, budget=DENSE_STEPS_1000 * (n / 1000) ** 2 if n <= DENSE_FALLBACK_MAX else None)
     except ConvergenceError:
         if n > DENSE_FALLBACK_MAX:
             raise
@@ -860,12 +867,14 @@ def _polish(form: Form, g: np.ndarray, value: float, mu0: float, scale: float, s
     return g, value, scale
 
 
-def _lowest_banded(form: Form, k: int, block: int = 3, maxit: int = 500) -> Eigen:
+def _lowest_banded(form: Form, k: int, block: int = 3, maxit: int = 500, budget: float | None = None) -> Eigen:
     """Banded Cholesky factors as an oracle and as a solver.  The Cholesky of
     a - s m succeeds exactly when s lies below the lowest eigenvalue, so
     bisection brackets it (to 1e-4 of its scale); block inverse iteration with
     Rayleigh-Ritz from the shift just below then converges at the rate
-    (mu_1 - s)/(mu_2 - s)."""
+    (mu_1 - s)/(mu_2 - s).  ``budget``: ConvergenceError as soon as the rate over
+    the last 10 steps says the iteration would not settle within that many steps
+    (the caller has a cheaper way, DENSE_STEPS_1000)."""
     import scipy.linalg as sla
 
     n = form.unknowns
@@ -902,6 +911,7 @@ def _lowest_banded(form: Form, k: int, block: int = 3, maxit: int = 500) -> Eige
     best = None
     since = 0
     ritz = np.zeros(m)
+    changes: list[float] = []
     for _it in range(maxit):
         Y = sla.cho_solve_banded((c_lo, True), M[:, None] * X, check_finite=False)
         # an M-orthonormal basis of the block (QR of M^1/2 Y), then Rayleigh-Ritz with a itself
@@ -926,6 +936,14 @@ def _lowest_banded(form: Form, k: int, block: int = 3, maxit: int = 500) -> Eige
         if since >= 8 and change >= 0.5 * last_change:
             break  # no longer improving: settled at the rounding level (a strongly graded mesh)
         last_change = change
+        changes.append(change)
+        if budget is not None and since == 0 and len(changes) > 20 and changes[-11] > 0:
+            # still improving, slowly (a rate >= 1 is noise at the rounding level, which the
+            # rule above ends)
+            rate = (change / changes[-11]) ** 0.1
+            if 0 < rate < 1 and len(changes) + math.log(16 * EPS * scale / change) / math.log(rate) > budget:
+                raise ConvergenceError(f"banded inverse iteration would not settle within {budget:.0f} steps "
+                                       f"({n} unknowns; rate {rate:.3g} a step)")
         # move the shift up towards the lowest eigenvalue, keeping it below (a
         # failed Cholesky says the trial was above): half the Ritz gap under the
         # lowest Ritz value, so the iteration contracts by ~1/3 a step
