@@ -19,7 +19,7 @@ import numpy as np
 
 from . import checks, configurations
 from .configurations.base import Configuration, Walls
-from .errors import FlowThresholdError, InputError, NoFlowError, NoThresholdError
+from .errors import FlowThresholdError, InputError, NoFlowError, NoThresholdError, UnresolvedError
 from .materials import DISKS, Material
 from .numerics.pencil import LAW_END
 from .results import FlowCurve, FlowPoint, FlowResult
@@ -46,9 +46,13 @@ class _Setting:
         self.ff = FlowFamily(cfg.family(size, material, walls), cfg.pressure(size), cfg.speed_kernel(size),
                              cfg.free_surface)
         self.never = None
+        self.unresolved: UnresolvedError | None = None  # the threshold lies above .where, unresolved
         try:
             s = solve(cfg, size, material, walls, "auto", default_rtol(cfg, material, walls, "auto"))
             self.e_c, self.e_c_error = s.excess, s.error
+        except UnresolvedError as exc:
+            self.unresolved = exc
+            self.e_c, self.e_c_error = math.inf, 0.0
         except NoThresholdError as exc:
             if exc.reason != "never":
                 raise
@@ -61,13 +65,18 @@ class _Setting:
 
     @property
     def threshold(self) -> float:
-        return self.material.mu_s + self.e_c
+        return math.nan if self.unresolved is not None else self.material.mu_s + self.e_c
+
+    @property
+    def known(self) -> bool:
+        """Whether there is a threshold with a number (not none, not unresolved)."""
+        return self.never is None and self.unresolved is None
 
     def onset(self) -> tuple[float, float]:
         from .steady.solver import onset
 
         if self._onset is None:
-            if self.never is not None:
+            if not self.known:
                 self._onset = (0.0, 0.0)
             else:
                 self._onset = onset(self.ff, self.e_c, self.resolved)
@@ -90,10 +99,10 @@ class _Setting:
 
     def no_flow(self, e: float, imposed: str, why: str = "") -> FlowResult:
         extras = {k: 0.0 for k in self.cfg.extra_keys}
-        slope, slope_err = self.onset() if self.never is None else (0.0, 0.0)
+        slope, slope_err = self.onset() if self.known else (0.0, 0.0)
         warn = (why,) if why else ()
         return FlowResult(self.cfg, self.size, self.walls, self.material, self.material.mu_s + e, 0.0, 0.0, 0.0,
-                          self.threshold if self.never is None else math.nan, self.e_c_error, False, slope, slope_err,
+                          self.threshold if self.known else math.nan, self.e_c_error, False, slope, slope_err,
                           "none", None, extras, imposed=imposed, warnings=warn)
 
     # one state at an excess e (mu_wall given)
@@ -102,6 +111,12 @@ class _Setting:
 
         if self.never is not None:
             return self.no_flow(e, "mu_wall", self.never), None
+        if self.unresolved is not None:
+            if e <= self.unresolved.where:  # below every threshold it can be
+                at = self.material.mu_s + self.unresolved.where
+                return self.no_flow(e, "mu_wall", f"the threshold lies above {self.cfg.wall_symbol} = {at:.10g}, "
+                                    "closer to the law's pole than it is resolved"), None
+            raise self.unresolved
         if e <= self.e_c:
             return self.no_flow(e, "mu_wall"), None
         try:
@@ -118,6 +133,8 @@ class _Setting:
 
         if self.never is not None:
             raise NoFlowError(f"no speed can be imposed: {self.never}")
+        if self.unresolved is not None:  # every flowing state lies above .where
+            raise UnresolvedError(f"no speed can be imposed: {self.unresolved}", self.unresolved.where)
         slope, _ = self.onset()
         guess = min(self.e_c + v / slope, self.e_max) if slope > 0 else None
         try:

@@ -176,8 +176,9 @@ def flow_lines(r) -> list[str]:
     lines = [head, f"  {c.wall_symbol:<18} = {pm(r.mu_wall, r.mu_wall_error)}{angle}"]
     if not r.flows:
         why = f" ({r.warnings[0]})" if r.warnings else ""
-        thr = "" if math.isnan(r.threshold) else f" threshold {r.threshold:.12g}"
-        lines.append(f"  no flow: below the{thr}{why}; v = 0")
+        # no number: no threshold below mu_max, or one not resolved (the reason says which)
+        lines.append(f"  no flow{why}; v = 0" if math.isnan(r.threshold) else
+                     f"  no flow: below the threshold {r.threshold:.12g}{why}; v = 0")
         return lines
     lines.append(f"  {'v':<18} = {pm(r.v, r.v_error)}")
     lines.append(f"  {'threshold':<18} = {pm(r.threshold, r.threshold_error)}")

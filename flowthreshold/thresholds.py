@@ -10,7 +10,7 @@ import math
 
 from . import checks, configurations
 from .configurations.base import METHODS, Configuration, Solve, Walls
-from .errors import ConvergenceError, InputError, UnresolvedError
+from .errors import ConvergenceError, InputError, NoThresholdError, UnresolvedError
 from .materials import DISKS, Material
 from .numerics import errormodel as em
 from .numerics import roots
@@ -186,7 +186,16 @@ def critical_size(configuration: str | Configuration, mu_wall: float | None = No
         if not lo_s <= size <= hi_s:
             raise out_of_range
         w = cfg.walls(walls.bc, walls.surface, walls.outer, size)
-        s = solve(cfg, size, material, w, method, tol or default_rtol(cfg, material, w, method))
+        try:
+            s = solve(cfg, size, material, w, method, tol or default_rtol(cfg, material, w, method))
+        except (NoThresholdError, UnresolvedError) as exc:
+            # none below (never), or one above (unresolved), the point .where next to a
+            # law's pole: above mu_wall too, so this size is below the critical one; the
+            # bound stands in for the value (the bracket only needs its sign)
+            where = getattr(exc, "where", None)
+            if isinstance(exc, NoThresholdError) and exc.reason != "never" or where is None or not where > excess:
+                raise
+            return math.log(where) - math.log(excess)
         last[logsize] = s
         return math.log(s.excess) - math.log(excess)
 

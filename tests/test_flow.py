@@ -196,6 +196,27 @@ def test_jop_law_near_mu_2_and_its_limit():
         flow("annular", 26.0, mu2, mat)
 
 
+def test_below_an_unresolved_jop_threshold_there_is_no_flow():
+    """Shear with gravity, glass beads, l = 0.05 d (Neumann): the threshold lies above
+    (1 - 1e-9)(mu_2 - mu_s), unresolved (UnresolvedError).  A flow at a mu_wall below
+    that point is no flow, saying where the threshold lies (it was exit 1: the
+    threshold's error); above it, and at an imposed speed (every flowing state lies
+    above it), the computation says it cannot be done (UnresolvedError, exit 1)."""
+    from flowthreshold.errors import UnresolvedError
+
+    mat = ft.GLASS_BEADS
+    r = flow("shear-gravity", 0.05, 0.5, mat)
+    assert not r.flows and r.v == 0.0 and math.isnan(r.threshold)
+    assert "the threshold lies above mu_wall = 0.6434999997" in r.warnings[0]
+    with pytest.raises(UnresolvedError):
+        flow("shear-gravity", 0.05, mat.law.mu_max - 1e-11, mat)
+    with pytest.raises(UnresolvedError, match="no speed can be imposed"):
+        flow("shear-gravity", 0.05, v=1e-3, material=mat)
+    C = flow_curve("shear-gravity", [0.05, 0.5], mat, mu_wall=[0.5, 0.6])
+    assert not C.failed and not any(p.result.flows for p in C.points)
+    assert math.isnan(C.thresholds[0.05][0]) and 0.6 < C.thresholds[0.5][0] < mat.law.mu_max
+
+
 def test_a_speed_no_wall_stress_reaches_is_no_flow_error():
     with pytest.raises(NoFlowError):
         flow("planar-shear", 20.0, v=100.0)  # above (mu_s + 10 - mu_s)/b: the searched range

@@ -107,6 +107,24 @@ def test_critical_size_inverts_threshold(config):
         assert c.error_estimate < 1e-9 * c.size
 
 
+@pytest.mark.parametrize("config,mu,bc", [("annular", 0.6434, "neumann"), ("annular", 0.6, "dirichlet"),
+                                           ("chute", 0.643, "dirichlet")])
+def test_jop_critical_size_next_to_mu_2(config, mu, bc):
+    """Glass beads, mu_wall near mu_2: the search for the critical size passes sizes
+    with no threshold below mu_2 (Dirichlet) or one too close to it to resolve
+    (Neumann), which ended it with that size's error; such a size is below the
+    critical one (its threshold, if any, is above mu_wall).  The size found has
+    mu_wall as its threshold, and a size 1 % smaller a higher one (or none)."""
+    mat = ft.GLASS_BEADS
+    c = ft.critical_size(config, mu, mat, bc=bc)
+    r = ft.threshold(config, c.size, mat, bc=bc)
+    assert r.threshold == pytest.approx(mu, abs=1e-12) and c.error_estimate < 1e-9 * c.size
+    try:
+        assert ft.threshold(config, 0.99 * c.size, mat, bc=bc).threshold > mu + 1e-6
+    except ft.FlowThresholdError as exc:  # no threshold below mu_2 (never), or unresolved next to it
+        assert getattr(exc, "where", 0.0) > mu - mat.mu_s
+
+
 def test_critical_size_incline_angle_and_no_size_effect():
     c = ft.critical_size("incline", angle_deg=20.0)
     assert c.mu_wall == pytest.approx(math.tan(math.radians(20.0)), rel=1e-15)
