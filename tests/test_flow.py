@@ -129,6 +129,26 @@ def test_planar_shear_neumann_is_the_local_law_at_every_size(mu):
     chk.done()
 
 
+@pytest.mark.parametrize("mu", [0.5127, 0.61734, 0.6432384])
+def test_planar_shear_neumann_jop_law_both_ways(mu):
+    """Glass beads, Neumann walls: g = S/(b mu) uniform, v = I = I0 (mu - mu_s)/(mu_2 - mu)
+    exactly, at every size; and the imposed speed gives mu_wall back.  The imposed
+    speed failed at most of these (the parameter's estimate 1e-8..1e-5, or Newton did
+    not settle): its mesh was made for mu_2 - 1e-9 (mu_2 - mu_s), whose wall grading
+    left residuals of 1e-5 and steps of 1e-6 of g at random; and the steps' size in g,
+    not in p, was taken as p's rounding floor."""
+    law = ft.GLASS_BEADS.law
+    with mp.workdps(40):  # from the package's doubles, exactly (mu_2 - mu amplifies their rounding)
+        exact = float(mp.mpf(law.I0) * (mp.mpf(mu) - mp.mpf(law.mu_s)) / (mp.mpf(law.mu_2) - mp.mpf(mu)))
+    chk = Check(RTOL)
+    for H in (0.5, 3.0, 30.0, 1e3):
+        r = flow("planar-shear", H, mu, ft.GLASS_BEADS)
+        chk(f"H={H} v", r.v, r.v_error, exact)
+        back = flow("planar-shear", H, v=exact, material=ft.GLASS_BEADS)
+        chk(f"H={H} mu_wall - mu_s", back.mu_wall - law.mu_s, back.mu_wall_error, mu - law.mu_s)
+    chk.done()
+
+
 # ---------------------------------------------------------------- limits
 
 

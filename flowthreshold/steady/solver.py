@@ -385,22 +385,25 @@ class _Solution:
     dlam: float  # d lambda/dp (Hellmann-Feynman on g: the rounding amplification)
     scale: float  # size of the quotient terms of g
     iterations: int
-    noise: float  # Newton's rounding floor, relative to max g
+    noise: float  # Newton's rounding floor: what its last steps changed the speed by, relative to it
     dg: np.ndarray | None = None  # dg/dp, full nodal
 
 
 def newton(sys_: _System, co: Coefficients, g0: np.ndarray, maxit: int = NEWTON_MAX) -> tuple[np.ndarray, int, float]:
     """Damped Newton from the full nodal vector g0; returns (g, steps, noise):
-    ``noise`` is the size of the last steps relative to max g once they stop
-    contracting (the rounding floor: near the threshold the Jacobian is nearly
+    ``noise`` is what the last steps changed the speed by, relative to it, once they
+    stop contracting (the rounding floor: near the threshold the Jacobian is nearly
     singular, and the residual's rounding, eps times the stiffness terms, is
-    amplified by 1/lambda)."""
+    amplified by 1/lambda; in a wall layer graded for the Jop law near mu_2 the steps
+    carry that rounding as oscillations of ~1e-9 of g that the speed, an integral,
+    does not see).  The steps themselves, relative to max g, decide when to stop."""
     gf = g0[sys_.free].copy()
     if sys_.slave is not None:
         gf[sys_.slave] = 0.0
     g = sys_.full(gf)
     F = sys_.residual(g, co)
-    prev = math.inf
+    prev = prev2 = math.inf  # the last two steps taken
+    dv_prev = math.inf  # what the last step changed the speed by
     for it in range(1, maxit + 1):
         solve = sys_.factor(sys_.jacobian(g, co))
         d = solve(F)
@@ -408,10 +411,15 @@ def newton(sys_: _System, co: Coefficients, g0: np.ndarray, maxit: int = NEWTON_
             raise ConvergenceError("the steady-flow Newton step is not finite")
         top = float(np.max(np.abs(g)))
         step = float(np.max(np.abs(d)))
+        v = abs(float(co.kw @ g))
+        dv = abs(float(co.kw @ sys_.full(d))) / v if v > 0 else step / top
         if step <= 1e-15 * top:
-            return g, it, step / top
-        if it >= 3 and step > 0.25 * prev and step <= 1e-6 * top:
-            return g, it, max(step, prev) / top  # settled at the rounding floor
+            return g, it, max(dv, step / top if v == 0 else 0.0)
+        # settled at the rounding floor: a step hardly contracted the next, nor the one
+        # before it (where the iteration converges only linearly, a wall layer of the Jop
+        # law near mu_2, steps contract by ~1/2 each, 1/4 over two: not a floor)
+        if it >= 3 and step > 0.25 * prev and step > 0.5 * prev2 and step <= 1e-6 * top:
+            return g, it, max(dv, dv_prev)
         # damping by the natural monotonicity test (Deuflhard): the simplified Newton
         # correction J(g)^-1 F(g - t d) must shrink.  Affine invariant, so it is not
         # misled by the residual's rounding where the terms are large (a wall layer)
@@ -426,7 +434,7 @@ def newton(sys_: _System, co: Coefficients, g0: np.ndarray, maxit: int = NEWTON_
             if bar <= (1.0 - 0.25 * t) * step:
                 break
             t *= 0.5
-        prev = t * step
+        prev2, prev, dv_prev = prev, t * step, t * dv
         gf, g, F = gn_f, gn, Fn
     raise ConvergenceError(f"the steady-flow Newton iteration did not converge in {maxit} steps")
 
@@ -541,12 +549,14 @@ class Resolved:
     mesh: Mesh
     cut: bool
     domain_used: tuple[float, float]
+    designed_for: float = math.nan
+    """The parameter whose field the mesh was designed for."""
     _systems: tuple[_System, _System] | None = None
 
     @classmethod
     def design(cls, ff: FlowFamily, p: float) -> Resolved:
         mesh, cut, dom = design_mesh(ff, p)
-        return cls(ff, mesh, cut, dom)
+        return cls(ff, mesh, cut, dom, p)
 
     def systems(self) -> tuple[_System, _System]:
         if self._systems is None:
@@ -558,7 +568,7 @@ class Resolved:
         mesh = self.mesh.split(which)
         if mesh.elements > meshing.MAX_ELEMENTS:
             raise ConvergenceError(f"the steady flow needs more than {meshing.MAX_ELEMENTS} elements")
-        return Resolved(self.ff, mesh, self.cut, self.domain_used)
+        return Resolved(self.ff, mesh, self.cut, self.domain_used, self.designed_for)
 
 
 def steady(ff: FlowFamily, p: float, rtol: float = 1e-10, resolved: Resolved | None = None,
@@ -655,13 +665,16 @@ def bordered(sys_: _System, target: float, g0: np.ndarray, p0: float, p_lo: floa
     """Newton on (g, p) together for F(g, p) = 0, v(g, p) = target (the bordered
     system, by its Schur complement: J a = F, J b = dF/dp, then the step in p
     from the speed equation); p kept inside (p_lo, p_hi).  Returns (g, p,
-    steps, noise)."""
+    steps, noise): ``noise`` is the size of the last steps in p, relative to p, once
+    they stop contracting (as :func:`newton`'s in the speed: g's own steps, which
+    decide when to stop, carry oscillations the speed's integral does not see)."""
     gf = g0[sys_.free].copy()
     if sys_.slave is not None:
         gf[sys_.slave] = 0.0
     g, p = sys_.full(gf), p0
-    prev = math.inf
-    stalls, worst = 0, 0.0
+    prev = prev2 = math.inf  # the last two steps taken
+    stalls, worst, worst_p = 0, 0.0, 0.0
+    dp_prev = math.inf  # the last step in p, relative to p
     for it in range(1, maxit + 1):
         co = sys_.coefficients(p)
         F = sys_.residual(g, co)
@@ -688,22 +701,40 @@ def bordered(sys_: _System, target: float, g0: np.ndarray, p0: float, p_lo: floa
         big = (gf > 1e-6 * top) & (d > 0)
         if big.any():
             t = min(t, float(np.min(0.9 * gf[big] / d[big])))
-        step = max(t * float(np.max(np.abs(d))) / top, abs(t * dp) / max(abs(p), 1e-300))
+        pstep = abs(t * dp) / max(abs(p), 1e-300)
+        step = max(t * float(np.max(np.abs(d))) / top, pstep)
         gf = gf - t * d
         p = p + t * dp
         g = sys_.full(gf)
         if step <= 1e-15:
-            return g, p, it, step
-        if it >= 3 and step > 0.25 * prev and step <= 1e-7:
-            return g, p, it, max(step, prev)
+            return g, p, it, pstep
+        # as in :func:`newton`: a floor is where steps hardly contract the next, nor the one before
+        # (the iteration converges linearly, by ~1/2 a step, in a wall layer of the Jop law near mu_2)
+        flat = step > 0.25 * prev and step > 0.5 * prev2
+        if it >= 3 and flat and step <= 1e-7:
+            return g, p, it, max(pstep, dp_prev)
         # steps that no longer contract, several times over, are the rounding floor (a wall layer of the
         # Jop law near mu_2 amplifies it): stop there and report it as the noise, which the estimate carries
-        stalls = stalls + 1 if step > 0.25 * prev and t == 1.0 else 0
+        stalls = stalls + 1 if flat and t == 1.0 else 0
         worst = max(worst, step) if stalls else 0.0
+        worst_p = max(worst_p, pstep, dp_prev) if stalls else 0.0
         if stalls >= 4 and worst <= 1e-4:
-            return g, p, it, worst
-        prev = step
+            return g, p, it, worst_p
+        prev2, prev, dp_prev = prev, step, pstep
     raise ConvergenceError(f"the imposed-speed Newton iteration did not converge in {maxit} steps")
+
+
+REDESIGN = 0.1
+""":func:`at_speed` designs the mesh again for the parameter it found when the one it
+used was made for a parameter further from it than this fraction of p - p_c."""
+
+
+def _made_elsewhere(resolved: Resolved, q: float, p_c: float) -> bool:
+    """Whether the mesh was made for a field other than q's (p_max, or twice a guess):
+    one graded for a law's pole at mu_max carries its stiffness, and its rounding
+    (measured: residuals 1e-5, steps of 1e-6 of g at random, glass beads), into
+    states far from there; one made for q does not."""
+    return abs(resolved.designed_for - q) > REDESIGN * (q - p_c)
 
 
 class DoesNotFlow(ConvergenceError):
@@ -765,6 +796,7 @@ def at_speed(ff: FlowFamily, target: float, p_c: float, p_max: float, rtol: floa
     if resolved is None:
         resolved = Resolved.design(ff, p_max if p_guess is None else min(p_max, p_c + 2 * (p_guess - p_c)))
     floor = p_c + 1e-15 * max(abs(p_c), 1.0)
+    redesigned = False
     for _round in range(ROUNDS):
         coarse, fine = resolved.systems()
         same = start is not None and np.array_equal(start.mesh.edges, resolved.mesh.edges)
@@ -782,18 +814,32 @@ def at_speed(ff: FlowFamily, target: float, p_c: float, p_max: float, rtol: floa
                 g0, p0 = _approach(coarse, target, p0, p_c, p_max)
             except _Redesign as exc:
                 if _round == ROUNDS - 1:
-                    raise
+                    raise ConvergenceError(str(exc)) from None
                 resolved, start, p_guess = Resolved.design(ff, exc.p), None, exc.p
                 continue
+
+        may_redesign = not redesigned and _round < ROUNDS - 1
         try:
             g, p, its, noise = bordered(coarse, target, g0, p0, p_c, p_max)
         except ConvergenceError:
-            g0, p0 = _approach(coarse, target, p0, p_c, p_max, 1e-6)
+            if may_redesign and _made_elsewhere(resolved, p0, p_c):
+                resolved, start, p_guess, redesigned = Resolved.design(ff, p0), None, p0, True
+                continue
+            try:
+                g0, p0 = _approach(coarse, target, p0, p_c, p_max, 1e-6)
+            except _Redesign as exc:
+                if _round == ROUNDS - 1:
+                    raise ConvergenceError(str(exc)) from None
+                resolved, start, p_guess = Resolved.design(ff, exc.p), None, exc.p
+                continue
             g, p, its, noise = bordered(coarse, target, g0, p0, p_c, p_max)
         if p >= p_max * (1 - 1e-12) and float(coarse.coefficients(p_max).kw @ g) < target * (1 - 1e-9):
             reached = float(coarse.coefficients(p_max).kw @ g)
             raise NoFlowError(f"the speed {target:g} is not reached below the largest allowed parameter "
                               f"({p_max:.6g}, where the speed is {reached:.6g})", reached)
+        if may_redesign and not em.meets(em.estimate(noise * abs(p), 0.0), p, rtol) and _made_elsewhere(resolved, p, p_c):
+            resolved, start, p_guess, redesigned = Resolved.design(ff, p), None, p, True
+            continue
         bad = np.nonzero(tails(coarse.mesh, g) > TAIL_TOL)[0]
         if bad.size and _round < ROUNDS - 1:
             resolved, start = resolved.split(bad), None
