@@ -726,15 +726,17 @@ def bordered(sys_: _System, target: float, g0: np.ndarray, p0: float, p_lo: floa
 
 REDESIGN = 0.1
 """:func:`at_speed` designs the mesh again for the parameter it found when the one it
-used was made for a parameter further from it than this fraction of p - p_c."""
+used was made for a parameter further from it than this fraction of its distance to
+the threshold or to the largest parameter (a law's pole: the wall grading follows
+the distance to it)."""
 
 
-def _made_elsewhere(resolved: Resolved, q: float, p_c: float) -> bool:
+def _made_elsewhere(resolved: Resolved, q: float, p_c: float, p_max: float) -> bool:
     """Whether the mesh was made for a field other than q's (p_max, or twice a guess):
     one graded for a law's pole at mu_max carries its stiffness, and its rounding
     (measured: residuals 1e-5, steps of 1e-6 of g at random, glass beads), into
     states far from there; one made for q does not."""
-    return abs(resolved.designed_for - q) > REDESIGN * (q - p_c)
+    return abs(resolved.designed_for - q) > REDESIGN * min(q - p_c, p_max - q)
 
 
 class DoesNotFlow(ConvergenceError):
@@ -822,7 +824,7 @@ def at_speed(ff: FlowFamily, target: float, p_c: float, p_max: float, rtol: floa
         try:
             g, p, its, noise = bordered(coarse, target, g0, p0, p_c, p_max)
         except ConvergenceError:
-            if may_redesign and _made_elsewhere(resolved, p0, p_c):
+            if may_redesign and _made_elsewhere(resolved, p0, p_c, p_max):
                 resolved, start, p_guess, redesigned = Resolved.design(ff, p0), None, p0, True
                 continue
             try:
@@ -837,7 +839,8 @@ def at_speed(ff: FlowFamily, target: float, p_c: float, p_max: float, rtol: floa
             reached = float(coarse.coefficients(p_max).kw @ g)
             raise NoFlowError(f"the speed {target:g} is not reached below the largest allowed parameter "
                               f"({p_max:.6g}, where the speed is {reached:.6g})", reached)
-        if may_redesign and not em.meets(em.estimate(noise * abs(p), 0.0), p, rtol) and _made_elsewhere(resolved, p, p_c):
+        noisy = not em.meets(em.estimate(noise * abs(p), 0.0), p, rtol)
+        if may_redesign and noisy and _made_elsewhere(resolved, p, p_c, p_max):
             resolved, start, p_guess, redesigned = Resolved.design(ff, p), None, p, True
             continue
         bad = np.nonzero(tails(coarse.mesh, g) > TAIL_TOL)[0]

@@ -115,15 +115,20 @@ def _integral(a, w, h):
     return mp.fsum(prod[k] * h ** (k + 1) / (k + 1) for k in range(n + 1))
 
 
-def integrate(case, x0, x1, g, dg, cap=None):
-    """Shoot from x0 to x1 (either direction): (g, g', int k mu g, int x k mu g) at x1."""
+def integrate(case, x0, x1, g, dg, cap=None, lows=None):
+    """Shoot from x0 to x1 (either direction): (g, g', int k mu g, int x k mu g) at x1;
+    ``lows`` (a list): the smallest g at the steps is appended to it."""
     tol = mp.mpf(10) ** (-(DPS + 3))
     x = mp.mpf(x0)
     sgn = 1 if x1 > x0 else -1
     v = mp.mpf(0)
     vm = mp.mpf(0)
+    low = g
     for _ in range(200000):
+        low = min(low, g)
         if x == x1:
+            if lows is not None:
+                lows.append(low)
             return g, dg, v, vm
         ser = case.coefficients(x)
         a = _step_series(case, x, g, dg, ser)
@@ -333,10 +338,13 @@ def cases():
     ann("ann-26-0.36-outer52", "26", "0.36", outer=52)
     ann("ann-11-dirichlet-outer44", "11", "0.75", bc="dirichlet", outer=44)  # threshold 0.653
     # a Jop-law annulus (ann-26-beads-0.60) is not here: the shooting's bracket search finds no sign change
-    # of the wall condition for it; the Jop law's steady flows are checked against the exact first-integral
-    # quadrature of planar shear in tests/test_flow.py instead
+    # of the wall condition for it; the Jop law's steady flows are checked here on two chutes and against the
+    # exact first-integral quadrature of planar shear in tests/test_flow.py
     chute("chute-20-0.40", "20", "0.40")
     chute("chute-40-0.50-dirichlet", "40", "0.50", bc="dirichlet")  # threshold 0.444
+    # glass beads: a wall layer of the Jop law (mu_2 - mu_w = 0.0435 and 0.0135)
+    chute("chute-3-beads-0.60", "3", "0.60", material="glass-beads")  # threshold 0.554
+    chute("chute-30-beads-0.63", "30", "0.63", material="glass-beads")  # threshold 0.436
     # deeper inclines (H = 20 at 24 deg, H = 40 at 25 deg with glass beads) did not finish in 40 CPU-minutes
     # each (the free-surface series steps are short); H = 5 checks the s = sqrt(z) map and the mean speed
     for name, H, deg, mat in (("incline-5-30deg", "5", "30", "disks"),):
@@ -373,16 +381,38 @@ def _run(name):
 
 
 def solve_chute(case):
-    """From the centre line (g' = 0, g = g0 unknown) to the wall at W/2 (g' = 0 or g = 0)."""
+    """From the centre line (g' = 0, g = g0 unknown) to the wall at W/2 (g' = 0 or g = 0).
+    Far above the threshold the wall condition has several roots in g0: below the
+    steady state's g0 the shots oscillate (the linear problem has several growing
+    modes) and meet the wall condition with g < 0 on the way.  The steady state is
+    the positive one (unique: S - c g falls with g): g0 is scanned from 1e-12 (four
+    points a decade) for every sign change, each refined by Illinois, and the root
+    whose shot stays positive is taken; the decade cell where the shots start to blow
+    up (the steady state's g0 lies just below that, next to the oscillating roots) is
+    scanned at 200 points first."""
     half = case.size / 2
 
     def F(g0):
         g, dg, _, _ = integrate(case, mp.mpf(0), half, g0, mp.mpf(0))
         return wall_value(case, g, dg)
 
-    lo, flo, hi, fhi = bracket(F, mp.mpf("1e-3"), mp.mpf(4))
-    g0 = illinois(F, lo, flo, hi, fhi, mp.mpf(10) ** (-(DPS - 8)))
-    return integrate(case, mp.mpf(0), half, g0, mp.mpf(0))[2]
+    coarse = [mp.mpf(10) ** (mp.mpf(k) / 4) for k in range(-48, 3)]
+    cvals = [F(g0) for g0 in coarse]
+    up = next((j for j, f in enumerate(cvals) if abs(f) >= BLOWUP), None)
+    grid, vals = coarse, cvals
+    if up is not None and up > 0:
+        fine = [coarse[up - 1] * (coarse[up] / coarse[up - 1]) ** (mp.mpf(k) / 200) for k in range(1, 200)]
+        grid = coarse[:up] + fine + coarse[up:]
+        vals = cvals[:up] + [F(g0) for g0 in fine] + cvals[up:]
+    for i in reversed(range(len(grid) - 1)):
+        if (vals[i] > 0) == (vals[i + 1] > 0):
+            continue
+        g0 = illinois(F, grid[i], vals[i], grid[i + 1], vals[i + 1], mp.mpf(10) ** (-(DPS - 8)))
+        lows: list = []
+        v = integrate(case, mp.mpf(0), half, g0, mp.mpf(0), lows=lows)[2]
+        if lows[0] > 0:
+            return v
+    raise RuntimeError(f"{case.name}: no root of the wall condition with a positive shot")
 
 
 def main():
