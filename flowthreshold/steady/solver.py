@@ -863,6 +863,9 @@ def at_speed(ff: FlowFamily, target: float, p_c: float, p_max: float, rtol: floa
                 raise ConvergenceError(f"the imposed speed's parameter did not reach rtol={rtol:.1e} (estimated "
                                        f"relative error {err_p / max(abs(pF), 1e-300):.1e})", err_p / max(abs(pF), 1e-300))
             return state, resolved
+        if may_redesign and _made_elsewhere(resolved, pF, p_c, p_max):  # its rounding, not its resolution
+            resolved, start, p_guess, redesigned = Resolved.design(ff, pF), None, pF, True
+            continue
         worst = np.argsort(tails(fine.mesh, gF))[-max(1, resolved.mesh.elements // 4):]
         resolved, start, p_guess = resolved.split(worst), None, pF
     raise ConvergenceError("the imposed-speed steady flow could not be resolved")
