@@ -237,6 +237,22 @@ def test_below_an_unresolved_jop_threshold_there_is_no_flow():
     assert math.isnan(C.thresholds[0.05][0]) and 0.6 < C.thresholds[0.5][0] < mat.law.mu_max
 
 
+def test_a_wall_layer_at_its_rounding_floor_says_what_it_attained():
+    """Glass beads, shear with gravity at l = 0.5 d, mu_wall 1.5e-4 below mu_2: the
+    wall layer's rounding floor sits at ~2e-9 of v, and splitting elements raises it
+    (the stiffness grows).  At rtol 1e-9 the solve stops after two such rises and
+    reports the best estimate and its mesh (it refined 8 rounds, then reported the
+    worst, 1.9e-7); at 1e-8 it returns, and imposing that speed gives mu_wall back."""
+    mat, mu = ft.GLASS_BEADS, 0.6433473300586803
+    with pytest.raises(ConvergenceError, match="at best, on") as exc:
+        flow("shear-gravity", 0.5, mu, mat)
+    assert exc.value.attained is not None and 1e-9 < exc.value.attained < 1e-8
+    r = flow("shear-gravity", 0.5, mu, mat, rtol=1e-8)
+    assert r.flows and r.v_error < 1e-8 * r.v
+    back = flow("shear-gravity", 0.5, None, mat, v=r.v, rtol=1e-8)
+    assert abs(back.mu_wall - mu) <= back.mu_wall_error + r.v_error / r.onset_slope
+
+
 def test_a_speed_no_wall_stress_reaches_is_no_flow_error():
     with pytest.raises(NoFlowError):
         flow("planar-shear", 20.0, v=100.0)  # above (mu_s + 10 - mu_s)/b: the searched range

@@ -578,6 +578,8 @@ def steady(ff: FlowFamily, p: float, rtol: float = 1e-10, resolved: Resolved | N
     with ``resolved`` to solve nearby parameters on it)."""
     if resolved is None:
         resolved = Resolved.design(ff, p)
+    best = (math.inf, 0)  # the smallest relative estimate of the rounds, and its elements
+    rises = 0
     for _round in range(ROUNDS):
         coarse_sys, fine_sys = resolved.systems()
         co_c = coarse_sys.coefficients(p)
@@ -603,12 +605,20 @@ def steady(ff: FlowFamily, p: float, rtol: float = 1e-10, resolved: Resolved | N
                 f"(rounding alone gives a relative error of {floor / max(abs(state.speed), 1e-300):.1e}, growing like "
                 "1/(distance to the threshold)); ask for a looser rtol, or impose v instead",
                 floor / max(abs(state.speed), 1e-300))
-        if em.meets(state.speed_error, state.speed, rtol) or _round == ROUNDS - 1:
+        rel = state.speed_error / max(abs(state.speed), 1e-300)
+        # two refinements in a row that left the estimate above twice the best are at the
+        # wall layer's rounding floor (its stiffness grows with the splits): stop, and say
+        # what the best mesh attained
+        rises = rises + 1 if rel > 2.0 * best[0] else 0
+        worse = rises >= 2
+        if em.meets(state.speed_error, state.speed, rtol) or _round == ROUNDS - 1 or worse:
             if not em.meets(state.speed_error, state.speed, rtol):
+                lo, where = min(best, (rel, resolved.mesh.elements))
+                why = "; refining raises the rounding floor of the wall layer): ask for a looser rtol" if worse else ")"
                 raise ConvergenceError(f"the steady flow did not reach rtol={rtol:.1e} (estimated relative error "
-                                       f"{state.speed_error / max(abs(state.speed), 1e-300):.1e})",
-                                       state.speed_error / max(abs(state.speed), 1e-300))
+                                       f"{lo:.1e} at best, on {where} elements{why}", lo)
             return state, resolved
+        best = min(best, (rel, resolved.mesh.elements))
         worst = np.argsort(tails(fine_sys.mesh, sf.g))[-max(1, resolved.mesh.elements // 4):]
         resolved = resolved.split(worst)
         start = None
