@@ -393,6 +393,20 @@ def test_a_weakly_bound_mode_whose_tail_rounding_crosses_zero_is_answered():
     assert np.allclose(row.growth_rate[0], lam, rtol=0, atol=1e-9)
 
 
+def test_a_jop_wall_layer_at_rtol_1e_10_is_not_bisected_into_its_rounding():
+    """Glass beads, mu = 0.6434 (1 - x/20) on 0:20, 1e-4 below mu_2 at the wall: at
+    rtol 1e-10 the mesh design bisected elements whose interpolation error of S was
+    S's own rounding (mu_2 - mu amplifies that of mu to 6e-13 of S, above the design's
+    tolerance) down to 3e-9 wide; their stiffness cost the eigenvalue 3e-5 and five
+    refinements failed in 7.6 s.  Now within the DOP853 Riccati shooting reference
+    (good to 5e-13) with its own estimate, on the mesh rtol 1e-8 uses."""
+    ref = float(GENERIC["jop-near-mu2"]["value"])
+    p = StabilityProblem(lambda x: 0.6434 * (1 - x / 20), (0.0, 20.0), material=ft.GLASS_BEADS)
+    r, loose = ft.growth_rate(p, rtol=1e-10), ft.growth_rate(p, rtol=1e-8)
+    assert r.converged and abs(r.growth_rate - ref) <= r.error_estimate + 5e-13 * ref
+    assert r.error_estimate < 1e-12 * ref and r.elements == loose.elements
+
+
 def test_convergence_failure_is_never_called_converged():
     """A tolerance below what double precision reaches says so, with what it attained."""
     with pytest.raises(ConvergenceError) as exc:

@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from ..numerics.errormodel import EPS
 from ..numerics.sem import Mesh, _legendre, rule
 from .problem import StabilityProblem
 
@@ -309,6 +310,24 @@ def _walk(a: float, end: float, x: np.ndarray, env: np.ndarray, breaks, hmin: fl
     return np.array(edges)
 
 
+NOISE_ULPS = 16.0
+""":func:`_resolve_field` leaves an element whose interpolation error of S is within
+this many times S's own rounding (:func:`_source_rounding`)."""
+
+
+def _source_rounding(problem: StabilityProblem, x: np.ndarray, S: np.ndarray) -> np.ndarray:
+    """The rounding of S(mu(x)) as evaluated: eps |S| plus |dS/dmu| times the rounding
+    of mu (of the excess when the problem gives it without cancellation) and, for a
+    law with a pole at mu_max, of the gap mu_max - mu (formed from mu unless given)."""
+    law = problem.material.law
+    e = problem.mu_excess(x)
+    d_mu = EPS * np.abs(e) if problem.excess is not None else EPS * np.abs(law.mu_s + e)
+    if math.isfinite(law.mu_max):
+        gap = problem._gap(x)
+        d_mu = np.maximum(d_mu, EPS * np.abs(gap) if gap is not None else EPS * np.abs(law.mu_s + e))
+    return np.abs(problem.dsource(x)) * d_mu + EPS * np.abs(S)
+
+
 def _check_matrix(order: int) -> np.ndarray:
     """Interpolation from the LGL points of degree ``order`` to the midpoints between them."""
     r = rule(order)
@@ -352,7 +371,12 @@ def _resolve_field(problem: StabilityProblem, mesh: Mesh, xs: np.ndarray, D: np.
         if problem.right.kind in ("dirichlet", "decay"):
             amp = amp * np.minimum(1.0, ((b0 - e0) / lc) ** 2)
         hmin = H_MIN * lc
-        bad = np.nonzero((err * amp > tol * scale) & (half > hmin))[0]
+        # an interpolation error within S's own rounding is no feature to resolve: near a
+        # law's pole S carries the rounding of mu_max - mu amplified by dS/dmu (a Jop field
+        # 1e-4 below mu_2: 6e-13 of S, above the tolerance at rtol 1e-10, was bisected to
+        # 3e-9 wide elements, whose stiffness then cost the eigenvalue 3e-5)
+        noise = NOISE_ULPS * np.max(_source_rounding(problem, nodes, Sn), axis=1)
+        bad = np.nonzero((err * amp > tol * scale) & (err > noise) & (half > hmin))[0]
         if bad.size == 0:
             return mesh
         if mesh.elements + bad.size > MAX_ELEMENTS:

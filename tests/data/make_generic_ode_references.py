@@ -9,7 +9,13 @@ nothing with the package (imports nothing from ``flowthreshold``).
   A^2 u'' + (S - lambda) u = 0 with u(0) = 0, shot to X, u(X) = 0 (X = 60, 80);
 * end-sqrt             0.3 - 0.05 sqrt(x) on [0, 10], Neumann both: shot from
   x = 0 (g = 1, g' = 0; S is finite there, DOP853 refines at the sqrt) to 10,
-  g'(10) = 0 (rtol 1e-13 and 1e-12 must agree).
+  g'(10) = 0 (rtol 1e-13 and 1e-12 must agree);
+* jop-near-mu2         0.6434 (1 - x/20) on [0, 20], Neumann both, glass beads
+  (Jop law, A = 0.48): 1e-4 below mu_2 at x = 0, a wall layer ~0.05 wide and
+  lambda ~ 86.  The Riccati variable r = g'/g (g grows by e^380 across the
+  domain) shot from both ends (r = 0) to a matching point near the wall, Brent on
+  the mismatch; three matching points must agree to 5e-13 relative (the
+  reference is good to that, not to the 1e-14 of the others).
 
 The root found is checked to be the ground state (g has no interior zero).
 Writes the two rows into generic.csv (merging, like the mpmath script).
@@ -54,6 +60,26 @@ def ground(S, x0, X, start, end, bracket, rtol=1e-13):
     return lam
 
 
+def jop_near_mu2(xm):
+    """The top eigenvalue of A^2 g'' + S g = lambda g, S the Jop source of 0.6434 (1 - x/20),
+    Neumann at 0 and 20: r = g'/g from both ends matched at xm."""
+    A2j, mu_s, mu_2 = 0.48**2, 0.3819, 0.6435
+
+    def S(x):
+        mu = 0.6434 * (1 - x / 20)
+        return (mu_2 - mu_s) * (mu - mu_s) / (mu_2 - mu)
+
+    def rhs(x, r, lam):
+        return [(lam - S(x)) / A2j - r[0] ** 2]
+
+    def mismatch(lam):
+        left = solve_ivp(rhs, (0.0, xm), [0.0], args=(lam,), method="DOP853", rtol=3e-14, atol=1e-14)
+        right = solve_ivp(rhs, (20.0, xm), [0.0], args=(lam,), method="DOP853", rtol=3e-14, atol=1e-14)
+        return left.y[0, -1] - right.y[0, -1]
+
+    return brentq(mismatch, 85.0, 86.5, xtol=1e-13, rtol=1e-15)
+
+
 def main():
     out = {}
     S2 = lambda r: 0.4 * math.exp(-((r / 7) ** 2)) - MU_S  # noqa: E731
@@ -62,6 +88,11 @@ def main():
     S3 = lambda x: 0.3 - 0.05 * math.sqrt(x) - MU_S  # noqa: E731
     v = [ground(S3, 0.0, 10.0, [1.0, 0.0], lambda y: y[1], (-0.09, 0.028), rtol) for rtol in (1e-13, 1e-12)]
     out["end-sqrt"] = (v, "0.3-0.05sqrt(x) on 0:10, Neumann")
+    v = [jop_near_mu2(xm) for xm in (0.005, 0.01, 0.02)]
+    if max(v) - min(v) > 5e-13 * abs(v[0]):
+        raise RuntimeError(f"jop-near-mu2: the matching points disagree {v}")
+    out["jop-near-mu2"] = ([v[0], v[0]], "0.6434(1-x/20) on 0:20, Neumann, glass beads (Jop law, A = 0.48); "
+                           "Riccati, good to 5e-13")
     rows = {}
     with OUT.open() as fh:
         rows = {r["case"]: r for r in csv.DictReader(fh)}
