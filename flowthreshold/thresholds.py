@@ -192,10 +192,10 @@ def critical_size(configuration: str | Configuration, mu_wall: float | None = No
             # none below (never), or one above (unresolved), the point .where next to a
             # law's pole: above mu_wall too, so this size is below the critical one; the
             # bound stands in for the value (the bracket only needs its sign)
-            where = getattr(exc, "where", None)
-            if isinstance(exc, NoThresholdError) and exc.reason != "never" or where is None or not where > excess:
+            if isinstance(exc, NoThresholdError) and exc.reason != "never" or exc.where is None or \
+                    not exc.where > excess:
                 raise
-            return math.log(where) - math.log(excess)
+            return math.log(exc.where) - math.log(excess)
         last[logsize] = s
         return math.log(s.excess) - math.log(excess)
 

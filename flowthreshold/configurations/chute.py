@@ -150,7 +150,7 @@ def _newton_many(e, lo, hi, flo, s, mu_s: float, neumann: bool, maxiter: int = 6
         if live.size == 0:
             break
         x = e[live]
-        F, T, dF = _G_slope(x, s[live], mu_s, neumann)
+        F, F_noise, dF = _G_slope(x, s[live], mu_s, neumann)
         same = np.signbit(F) == np.signbit(flo[live])
         lo[live] = np.where(same, x, lo[live])
         hi[live] = np.where(same, hi[live], x)
@@ -175,7 +175,7 @@ def _newton_many(e, lo, hi, flo, s, mu_s: float, neumann: bool, maxiter: int = 6
         e[live] = new
         prev[live] = np.where(inside, step, np.inf)
         d = live[done]
-        out[d], noise[d], slope[d] = new[done], T[done], dF[done]
+        out[d], noise[d], slope[d] = new[done], F_noise[done], dF[done]
         proven[d] = stepped[done] | (lo_seen[d] & hi_seen[d])
         width[d] = np.maximum(step[done], 4 * em.EPS * np.abs(new[done]))
         live = live[~done]

@@ -38,6 +38,7 @@ from .errormodel import EPS
 from .lapack import lapack as _lapack
 
 DENSE_MAX = 160
+"""Above this many unknowns the banded solver is used (dense eigh is O(n^3))."""
 DENSE_FALLBACK_MAX = 1600
 """Where the banded block inverse iteration does not settle (the lowest eigenvalues
 clustered at the edge of a continuous spectrum), a dense eigensolve up to this many
@@ -50,7 +51,6 @@ DENSE_STEPS_1000 = 250
 as soon as its convergence rate, measured over the last 10 steps, says it would not
 settle within that many steps (a cluster at a continuum's edge: 68-490 steps, or
 none in 500, were measured on annular phase rows at R < 0.5 d)."""
-"""Above this many unknowns the banded solver is used (dense eigh is O(n^3))."""
 
 
 @dataclass(frozen=True)

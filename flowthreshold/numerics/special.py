@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from functools import cache
 
 import numpy as np
 
@@ -127,18 +128,13 @@ def _airy_series(x, root):
     return -0.5 * damp * minus / plus, root * damp / (plus * plus), rel
 
 
+@cache
 def scipy_airy():
     """scipy.special.airy, imported on first use (scipy.special is not needed to import
     flowthreshold)."""
-    global _AIRY
-    if _AIRY is None:
-        from scipy.special import airy
+    from scipy.special import airy
 
-        _AIRY = airy
-    return _AIRY
-
-
-_AIRY = None
+    return airy
 
 
 def _airy_prime_ratio_one(x: float) -> tuple[float, float, float]:

@@ -320,12 +320,12 @@ def _source_rounding(problem: StabilityProblem, x: np.ndarray, S: np.ndarray) ->
     of mu (of the excess when the problem gives it without cancellation) and, for a
     law with a pole at mu_max, of the gap mu_max - mu (formed from mu unless given)."""
     law = problem.material.law
-    e = problem.mu_excess(x)
-    d_mu = EPS * np.abs(e) if problem.excess is not None else EPS * np.abs(law.mu_s + e)
+    e, gap = problem.mu_excess(x), problem._gap(x)  # the field once (problem.dsource would evaluate it again)
+    mu = law.mu_s + e
+    d_mu = EPS * np.abs(e if problem.excess is not None else mu)
     if math.isfinite(law.mu_max):
-        gap = problem._gap(x)
-        d_mu = np.maximum(d_mu, EPS * np.abs(gap) if gap is not None else EPS * np.abs(law.mu_s + e))
-    return np.abs(problem.dsource(x)) * d_mu + EPS * np.abs(S)
+        d_mu = np.maximum(d_mu, EPS * np.abs(gap if gap is not None else mu))
+    return np.abs(np.asarray(law.dsource_excess(e, gap), float)) * d_mu + EPS * np.abs(S)
 
 
 def _check_matrix(order: int) -> np.ndarray:

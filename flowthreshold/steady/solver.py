@@ -414,7 +414,7 @@ def newton(sys_: _System, co: Coefficients, g0: np.ndarray, maxit: int = NEWTON_
         v = abs(float(co.kw @ g))
         dv = abs(float(co.kw @ sys_.full(d))) / v if v > 0 else step / top
         if step <= 1e-15 * top:
-            return g, it, max(dv, step / top if v == 0 else 0.0)
+            return g, it, dv
         # settled at the rounding floor: a step hardly contracted the next, nor the one
         # before it (where the iteration converges only linearly, a wall layer of the Jop
         # law near mu_2, steps contract by ~1/2 each, 1/4 over two: not a floor)
@@ -549,7 +549,7 @@ class Resolved:
     mesh: Mesh
     cut: bool
     domain_used: tuple[float, float]
-    designed_for: float = math.nan
+    designed_for: float
     """The parameter whose field the mesh was designed for."""
     _systems: tuple[_System, _System] | None = None
 
@@ -796,6 +796,18 @@ def _approach(sys_: _System, target: float, p: float, p_lo: float, p_hi: float,
     raise ConvergenceError("the imposed-speed iteration did not approach its target")
 
 
+def _approach_here(sys_: _System, target: float, p: float, p_lo: float, p_hi: float, close: float, last: bool
+                   ) -> tuple[tuple[np.ndarray, float] | None, float]:
+    """(:func:`_approach`'s (g, p), nan), or (None, the parameter to make a mesh for) where
+    this mesh does not carry the state; on the ``last`` round that is a ConvergenceError."""
+    try:
+        return _approach(sys_, target, p, p_lo, p_hi, close), math.nan
+    except _Redesign as exc:
+        if last:
+            raise ConvergenceError(str(exc)) from None
+        return None, exc.p
+
+
 def at_speed(ff: FlowFamily, target: float, p_c: float, p_max: float, rtol: float = 1e-10,
              resolved: Resolved | None = None, start: SteadyState | None = None,
              p_guess: float | None = None) -> tuple[SteadyState, Resolved]:
@@ -822,13 +834,11 @@ def at_speed(ff: FlowFamily, target: float, p_c: float, p_max: float, rtol: floa
             g0 = interpolate(start.mesh, g_pred, coarse.mesh)
         else:
             p0 = min(max(p_guess if p_guess is not None else p_c + 0.01 * (p_max - p_c), floor), p_max)
-            try:
-                g0, p0 = _approach(coarse, target, p0, p_c, p_max)
-            except _Redesign as exc:
-                if _round == ROUNDS - 1:
-                    raise ConvergenceError(str(exc)) from None
-                resolved, start, p_guess = Resolved.design(ff, exc.p), None, exc.p
+            got, elsewhere = _approach_here(coarse, target, p0, p_c, p_max, 1e-2, _round == ROUNDS - 1)
+            if got is None:
+                resolved, start, p_guess = Resolved.design(ff, elsewhere), None, elsewhere
                 continue
+            g0, p0 = got
 
         may_redesign = not redesigned and _round < ROUNDS - 1
         try:
@@ -837,13 +847,11 @@ def at_speed(ff: FlowFamily, target: float, p_c: float, p_max: float, rtol: floa
             if may_redesign and _made_elsewhere(resolved, p0, p_c, p_max):
                 resolved, start, p_guess, redesigned = Resolved.design(ff, p0), None, p0, True
                 continue
-            try:
-                g0, p0 = _approach(coarse, target, p0, p_c, p_max, 1e-6)
-            except _Redesign as exc:
-                if _round == ROUNDS - 1:
-                    raise ConvergenceError(str(exc)) from None
-                resolved, start, p_guess = Resolved.design(ff, exc.p), None, exc.p
+            got, elsewhere = _approach_here(coarse, target, p0, p_c, p_max, 1e-6, _round == ROUNDS - 1)
+            if got is None:
+                resolved, start, p_guess = Resolved.design(ff, elsewhere), None, elsewhere
                 continue
+            g0, p0 = got
             g, p, its, noise = bordered(coarse, target, g0, p0, p_c, p_max)
         if p >= p_max * (1 - 1e-12) and float(coarse.coefficients(p_max).kw @ g) < target * (1 - 1e-9):
             reached = float(coarse.coefficients(p_max).kw @ g)
