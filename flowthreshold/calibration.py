@@ -36,6 +36,12 @@ Z95 = 1.959963984540054
 """The two-sided 95% point of the normal distribution."""
 CHI2_95_1 = 3.841458820694124
 """The 95% point of chi^2 with one degree of freedom (the profile interval's rise)."""
+STEP = 1e-6
+"""The forward-difference step of the fit's Jacobian: absolute in log A and log b, relative
+to max(|mu_s|, 0.01) in mu_s.  The model values are accurate to ~1e-12, so the derivatives
+to ~1e-6.  (A step relative to the parameter, scipy's diff_step, vanishes at log A = 0:
+the optimiser's first step from A = 0.9 lands there, at A = 1, and every fit of an A
+above 1 ended "not determined", its Jacobian 0.)"""
 TREND_P = 0.01
 """Significance below which a size trend of the residuals is reported."""
 TREND_MIN_ROWS = 6
@@ -229,6 +235,7 @@ class _Model:
         self.w = np.array([1.0 / r.sigma if r.sigma is not None else 1.0 for r in rows])
         self.y = np.array([r.value for r in rows])
         self.evaluations = 0
+        self._last: tuple[bytes, np.ndarray] | None = None
 
     def params(self, u: np.ndarray) -> dict[str, float]:
         p = {"A": self.base.A, "mu_s": self.base.mu_s, "b": self.base.law.b}
@@ -247,12 +254,35 @@ class _Model:
         return np.array([model_value(r, mat) for r in self.rows])
 
     def residuals(self, u: np.ndarray) -> np.ndarray:
+        key = np.asarray(u, float).tobytes()
+        if self._last is not None and self._last[0] == key:  # the Jacobian's base point: evaluated already
+            return self._last[1].copy()
         try:
-            return self.w * (self.y - self.values(u))
+            r = self.w * (self.y - self.values(u))
         except FlowThresholdError:
             # a parameter set that the model cannot evaluate (no threshold in range, a speed not reached):
             # a large residual keeps the optimiser away from it
-            return self.w * np.full(self.y.size, 10.0)
+            r = self.w * np.full(self.y.size, 10.0)
+        self._last = (key, r)
+        return r.copy()
+
+
+def _jacobian(fun: Callable[[np.ndarray], np.ndarray], names: Sequence[str], hi: Sequence[float]
+              ) -> Callable[[np.ndarray], np.ndarray]:
+    """The Jacobian of ``fun`` by forward differences of STEP (see there), stepping
+    backwards from an upper bound ``hi``."""
+
+    def jac(u: np.ndarray) -> np.ndarray:
+        f0 = fun(u)
+        J = np.empty((f0.size, u.size))
+        for j, nm in enumerate(names):
+            h = STEP * (max(abs(float(u[j])), 0.01) if nm == "mu_s" else 1.0)
+            v = np.array(u, float)
+            v[j] = u[j] + h if u[j] + h <= hi[j] else u[j] - h
+            J[:, j] = (fun(v) - f0) / (v[j] - u[j])
+        return J
+
+    return jac
 
 
 def fit(data: Sequence[FitRow] | Iterable[dict], params: Sequence[str] = ("A",), material: Material = DISKS, *,
@@ -309,8 +339,8 @@ def fit(data: Sequence[FitRow] | Iterable[dict], params: Sequence[str] = ("A",),
             lo.append(math.log(1e-6))
             hi.append(math.log(1e6))
     u0 = np.clip(np.array(u0), np.array(lo) + 1e-12, np.array(hi) - 1e-12)
-    sol = least_squares(model.residuals, u0, bounds=(lo, hi), method="trf", x_scale="jac", xtol=1e-14, ftol=1e-14,
-                        gtol=1e-14, diff_step=1e-7, max_nfev=400)
+    sol = least_squares(model.residuals, u0, jac=_jacobian(model.residuals, names, hi), bounds=(lo, hi), method="trf",
+                        x_scale="jac", xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=400)
     if progress is not None:
         progress(1, 2)
     u = sol.x
@@ -324,11 +354,14 @@ def fit(data: Sequence[FitRow] | Iterable[dict], params: Sequence[str] = ("A",),
     except np.linalg.LinAlgError:
         raise ConvergenceError("the fitted parameters are not determined by these data (the Jacobian is singular): "
                                "fit fewer parameters or add rows that constrain them") from None
+    # the correlations do not depend on the residual variance: from the unscaled covariance
+    # (defined also for an exact fit, dof = 0, whose standard errors are not)
+    d = np.sqrt(np.maximum(np.diag(cov_u), 0.0))
+    d = np.where(d > 0, d, 1.0)
+    corr = cov_u / np.outer(d, d)
     if not weighted:
         cov_u = cov_u * (chi2 / dof if dof > 0 else math.nan)
     se_u = np.sqrt(np.maximum(np.diag(cov_u), 0.0))
-    d = np.where(se_u > 0, se_u, 1.0)
-    corr = cov_u / np.outer(d, d)
     values = model.params(u)
     out: dict[str, Parameter] = {}
     for i, nm in enumerate(names):
@@ -365,8 +398,8 @@ def _profile_interval(model: _Model, u: np.ndarray, i: int, chi2: float, lo, hi,
 
     others = [j for j in range(u.size) if j != i]
     target = chi2 + CHI2_95_1 * scale
-    if not math.isfinite(target) or se <= 0:
-        return None
+    if not (math.isfinite(target) and math.isfinite(se) and se > 0 and target > chi2):
+        return None  # no spread to profile: an exact fit (as many rows as parameters, or residuals 0)
 
     def profile(la: float) -> float:
         if not others:
@@ -379,10 +412,13 @@ def _profile_interval(model: _Model, u: np.ndarray, i: int, chi2: float, lo, hi,
             full[others] = w
             return model.residuals(full)
 
-        s = least_squares(sub, u[others], bounds=([lo[j] for j in others], [hi[j] for j in others]), method="trf",
-                          x_scale="jac", xtol=1e-12, ftol=1e-12, diff_step=1e-7, max_nfev=200)
+        s = least_squares(sub, u[others], jac=_jacobian(sub, [model.names[j] for j in others], [hi[j] for j in others]),
+                          bounds=([lo[j] for j in others], [hi[j] for j in others]), method="trf", x_scale="jac",
+                          xtol=1e-12, ftol=1e-12, max_nfev=200)
         return float(2 * s.cost) - target
 
+    if not profile(float(u[i])) < 0:  # the best fit's own profile is not below the target: nothing to bracket
+        return None
     ends = []
     for side in (-1.0, 1.0):
         a, step = float(u[i]), 2.0 * se

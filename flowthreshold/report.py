@@ -234,7 +234,9 @@ def fit_table(F):
     for nm in F.names:
         p = F.parameters[nm]
         prof = "" if p.profile_ci95 is None else f"[{p.profile_ci95[0]:.6g}, {p.profile_ci95[1]:.6g}]"
-        t.add_row(nm, f"{p.value:.8g}", f"{p.stderr:.2e}", f"[{p.ci95[0]:.6g}, {p.ci95[1]:.6g}]", prof)
+        known = math.isfinite(p.stderr)  # not for an exact fit without sigma (no residual variance)
+        t.add_row(nm, f"{p.value:.8g}", f"{p.stderr:.2e}" if known else "n/a",
+                  f"[{p.ci95[0]:.6g}, {p.ci95[1]:.6g}]" if known else "n/a", prof)
     return t
 
 

@@ -52,6 +52,43 @@ def test_exact_recovery_of_b_from_finite_speed_plateaus():
         fit(_rows(TRUE, [("incline", (5, 10))]), ("b",))
 
 
+@pytest.mark.parametrize("A,material", [(1.5, ft.DISKS), (3.0, ft.DISKS), (20.0, ft.DISKS),
+                                        (1.2, ft.GLASS_BEADS)], ids=["1.5", "3", "20", "beads-1.2"])
+def test_A_above_one_is_recovered(A, material):
+    """From the presets' A (< 1) the optimiser's first step in log A lands on 0 (A = 1),
+    where a finite-difference step relative to the parameter vanished and every such fit
+    ended "not determined"; the Jacobian's steps are absolute now (calibration.STEP)."""
+    truth = material.with_overrides(A=A)
+    plan = [("annular", (5, 10, 20, 40))]
+    assert fit(_rows(truth, plan), ("A",), material).parameters["A"].value == pytest.approx(A, rel=1e-8)
+    # with noise (seeded, sigma 1e-3): the estimate within 4 standard errors, the profile interval about it
+    p = fit(_rows(truth, plan, 1e-3, np.random.default_rng(7)), ("A",), material).parameters["A"]
+    assert abs(p.value - A) <= 4 * p.stderr and p.stderr < 0.2 * A
+    assert p.profile_ci95 is not None and p.profile_ci95[0] < p.value < p.profile_ci95[1]
+
+
+def test_an_exact_fit_has_correlations_but_no_errors(tmp_path, capsys):
+    """As many rows as parameters (no sigma): no residual variance, so no standard errors
+    or intervals ("n/a", JSON null), but the correlations, which do not depend on it; the
+    profile interval is not sought (it used to end in an internal error)."""
+    truth = ft.DISKS.with_overrides(A=1.8, mu_s=0.01)
+    rows = _rows(truth, [("annular", (5, 10))])
+    F = fit(rows, ("A", "mu_s"))
+    assert F.parameters["A"].value == pytest.approx(1.8, rel=1e-7)
+    assert F.parameters["mu_s"].value == pytest.approx(0.01, rel=1e-6)
+    assert math.isnan(F.parameters["A"].stderr) and F.parameters["A"].profile_ci95 is None
+    assert 0.5 < abs(F.correlation[0, 1]) <= 1.0
+    assert any("as many parameters as rows" in w for w in F.warnings)
+    path = tmp_path / "d.csv"
+    path.write_text("configuration,size,threshold\n" + "".join(f"annular,{r['size']},{r['threshold']!r}\n" for r in rows))
+    assert main(["fit", str(path), "--fit", "A,mu_s", "-q"]) == 0
+    out = capsys.readouterr().out
+    assert "n/a" in out and "nan" not in out
+    assert main(["fit", str(path), "--fit", "A,mu_s", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["parameters"]["A"]["stderr"] is None and abs(d["correlation"][0][1]) > 0.5
+
+
 @pytest.mark.slow
 def test_intervals_cover_the_truth_at_their_level():
     """200 seeded data sets (incline and Dirichlet planar shear, closed forms, sigma
