@@ -42,6 +42,8 @@ to max(|mu_s|, 0.01) in mu_s.  The model values are accurate to ~1e-12, so the d
 to ~1e-6.  (A step relative to the parameter, scipy's diff_step, vanishes at log A = 0:
 the optimiser's first step from A = 0.9 lands there, at A = 1, and every fit of an A
 above 1 ended "not determined", its Jacobian 0.)"""
+MAX_EVALUATIONS = 400
+"""Model evaluations a least-squares fit may take; one that has not converged then is an error."""
 TREND_P = 0.01
 """Significance below which a size trend of the residuals is reported."""
 TREND_MIN_ROWS = 6
@@ -267,6 +269,10 @@ class _Model:
         return r.copy()
 
 
+def _described(values: dict[str, float], names: Sequence[str]) -> str:
+    return ", ".join(f"{nm} = {values[nm]:.6g}" for nm in names)
+
+
 def _jacobian(fun: Callable[[np.ndarray], np.ndarray], names: Sequence[str], hi: Sequence[float]
               ) -> Callable[[np.ndarray], np.ndarray]:
     """The Jacobian of ``fun`` by forward differences of STEP (see there), stepping
@@ -339,8 +345,30 @@ def fit(data: Sequence[FitRow] | Iterable[dict], params: Sequence[str] = ("A",),
             lo.append(math.log(1e-6))
             hi.append(math.log(1e6))
     u0 = np.clip(np.array(u0), np.array(lo) + 1e-12, np.array(hi) - 1e-12)
-    sol = least_squares(model.residuals, u0, jac=_jacobian(model.residuals, names, hi), bounds=(lo, hi), method="trf",
-                        x_scale="jac", xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=400)
+
+    def solve(start: np.ndarray):
+        got = least_squares(model.residuals, start, jac=_jacobian(model.residuals, names, hi), bounds=(lo, hi),
+                            method="trf", x_scale="jac", xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=MAX_EVALUATIONS)
+        if got.status == 0:
+            raise ConvergenceError(f"the fit of {', '.join(names)} did not converge in {MAX_EVALUATIONS} evaluations "
+                                   f"of the model (at {_described(model.params(got.x), names)})")
+        return got
+
+    sol = solve(u0)
+    if "A" in names and k > 1:
+        # a second start: A fitted alone with the others at the first start's values (a 1-D fit,
+        # which finds A from any start); the fit with the smaller chi^2 is kept
+        i = names.index("A")
+
+        def only_A(a: np.ndarray) -> np.ndarray:
+            return model.residuals(np.concatenate([u0[:i], a, u0[i + 1:]]))
+
+        alone = least_squares(only_A, u0[i:i + 1], jac=_jacobian(only_A, ("A",), hi[i:i + 1]),
+                              bounds=(lo[i:i + 1], hi[i:i + 1]), method="trf", x_scale="jac", xtol=1e-14, ftol=1e-14,
+                              gtol=1e-14, max_nfev=MAX_EVALUATIONS)
+        other = solve(np.concatenate([u0[:i], alone.x, u0[i + 1:]]))
+        if other.cost < sol.cost:
+            sol = other
     if progress is not None:
         progress(1, 2)
     u = sol.x

@@ -67,6 +67,33 @@ def test_A_above_one_is_recovered(A, material):
     assert p.profile_ci95 is not None and p.profile_ci95[0] < p.value < p.profile_ci95[1]
 
 
+@pytest.mark.parametrize("A,mu_s", [(0.1, 0.272), (0.01, 0.322)])
+def test_a_fit_of_A_and_mu_s_does_not_stop_in_a_local_minimum(A, mu_s):
+    """Chutes of W/A = 40..800 from the disks preset (A = 0.9, mu_s = 0.272): the
+    joint fit alone went down a valley and stopped at A = 0.75, mu_s = 0.187 (chi^2
+    1.4e-3 where the truth has 0), reported without a warning; the second start, A
+    fitted alone first, finds the truth."""
+    truth = ft.DISKS.with_overrides(A=A, mu_s=mu_s)
+    F = fit(_rows(truth, [("chute", tuple(s * max(A, 0.2) for s in (10, 20, 40, 80)))]), ("A", "mu_s"))
+    assert F.parameters["A"].value == pytest.approx(A, rel=1e-8)
+    assert F.parameters["mu_s"].value == pytest.approx(mu_s, rel=1e-9)
+    assert F.chi2 < 1e-24
+
+
+def test_a_fit_that_does_not_converge_says_so(monkeypatch, tmp_path, capsys):
+    import flowthreshold.calibration as cal
+
+    monkeypatch.setattr(cal, "MAX_EVALUATIONS", 2)
+    rows = _rows(TRUE, [("annular", (5, 10, 20, 40))])
+    with pytest.raises(ft.ConvergenceError, match="did not converge in 2 evaluations"):
+        fit(rows, ("A",))
+    path = tmp_path / "d.csv"
+    path.write_text("configuration,size,threshold\n" + "".join(f"annular,{r['size']},{r['threshold']!r}\n" for r in rows))
+    assert main(["fit", str(path), "-q"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "did not converge" in err and "Traceback" not in err
+
+
 def test_an_exact_fit_has_correlations_but_no_errors(tmp_path, capsys):
     """As many rows as parameters (no sigma): no residual variance, so no standard errors
     or intervals ("n/a", JSON null), but the correlations, which do not depend on it; the
