@@ -60,6 +60,18 @@ def _label_regions(ax, x_curve: np.ndarray, y: np.ndarray, xlim: tuple[float, fl
         ax.text(xt, ymid, text, ha="center", va="center", fontsize=10)
 
 
+def _log_ticks(axis, lo: float, hi: float) -> None:
+    """A logarithmic axis over [lo, hi] labelled in plain numbers: the decades, and 2
+    and 5 between them when it spans less than two decades (matplotlib's own minor
+    labels, 3 x 10^1 and 4 x 10^1, ran into each other there)."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    plain = FuncFormatter(lambda v, _: f"{v:g}")
+    axis.set_major_formatter(plain)
+    axis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))
+    axis.set_minor_formatter(plain if hi < 100.0 * lo else NullFormatter())
+
+
 def _xlim(values: np.ndarray, mu_s: float) -> tuple[float, float]:
     top = float(np.nanmax(values))
     top = min(top, 0.5) if top > 0.5 and mu_s < 0.45 else top
@@ -83,6 +95,8 @@ def locus_figure(L, log: bool = False):
     xlim = _xlim(L.thresholds, m.mu_s)
     ax.set_xlim(*xlim)
     ax.set_ylim(float(np.nanmin(L.sizes)), float(np.nanmax(L.sizes)))
+    if log:
+        _log_ticks(ax.yaxis, *ax.get_ylim())
     _label_regions(ax, L.thresholds, L.sizes, xlim, log)
     ax.set_xlabel(_xlabel(cfg))
     ax.set_ylabel(f"{cfg.size_symbol}/d")
@@ -131,6 +145,8 @@ def compare_figure(loci: dict, log: bool = False):
     if log:
         ax.set_yscale("log")
     ax.set_ylim(float(np.nanmin(first.sizes)), float(np.nanmax(first.sizes)))
+    if log:
+        _log_ticks(ax.yaxis, *ax.get_ylim())
     ax.set_xlabel(r"$\tan\theta$ or $\mu_w$")
     ax.set_ylabel("size / d")
     ax.legend(fontsize=8, loc="upper right", title="flow right of each curve, no flow left", title_fontsize=8)
@@ -237,6 +253,7 @@ def flow_curve_figure(C):
                 ax.plot(local[ok], grid[ok], ":", color="0.3", lw=1.2, label="local rheology")
         ax.set_xscale("log")
         ax.set_xlim(vmin / 1.5, vmax * 1.5)
+        _log_ticks(ax.xaxis, vmin / 1.5, vmax * 1.5)
     ax.set_xlabel("$v$ (docs/model.md, Steady flow)")
     ax.set_ylabel(_xlabel(cfg))
     ax.set_title(f"{cfg.title} ({cfg.describe_walls(C.walls)}): dashed = threshold", fontsize=9)
@@ -316,13 +333,16 @@ def fit_figure(F):
         if flows:
             ax.plot([F.rows[i].size for i in flows], [F.model[i] for i in flows], "x", color=col, ms=6,
                     label=f"{cfg.name} model at the rows' v")
-        axr.plot(sz, F.residuals[idx], "o", ms=4, color=col)
+        axr.errorbar(sz, F.residuals[idx], yerr=err, fmt="o", ms=4, color=col, capsize=2)
     axr.axhline(0.0, color="0.4", lw=0.8)
     ax.set_xscale("log")
+    _log_ticks(axr.xaxis, *ax.get_xlim())
     ax.set_ylabel(r"threshold ($\mu_w$ or $\tan\theta$)")
     axr.set_ylabel("data - model")
     axr.set_xlabel("size / d")
-    fitted = ", ".join(f"{n} = {F.parameters[n].value:.4g} ± {F.parameters[n].stderr:.1g}" for n in F.names)
+    fitted = ", ".join(f"{n} = {F.parameters[n].value:.4g}"
+                       + (f" ± {F.parameters[n].stderr:.1g}" if np.isfinite(F.parameters[n].stderr) else "")
+                       for n in F.names)
     ax.set_title(f"fit: {fitted}", fontsize=9)
     ax.legend(fontsize=7, frameon=False)
     fig.tight_layout()

@@ -85,3 +85,20 @@ def test_profile_picture_axis_follows_the_configuration(tmp_path):
     path = tmp_path / "p.png"
     plots.profile(flow("incline", 20, angle_deg=24), str(path))
     assert path.stat().st_size > 1000
+
+
+def test_fit_picture_residuals_carry_the_error_bars_and_the_size_axis_plain_labels():
+    from flowthreshold.calibration import fit
+
+    truth = ft.DISKS.with_overrides(A=0.7)
+    rows = [{"configuration": "annular", "size": s, "threshold": ft.threshold("annular", s, truth).threshold + d,
+             "sigma": 1e-3} for s, d in zip((5, 8, 12, 20, 35, 60), (2e-4, -5e-4, 1e-4, 6e-4, -2e-4, 0.0), strict=True)]
+    fig = plots.fit_figure(fit(rows, ("A",)))
+    data, residuals = fig.axes
+    assert len(residuals.containers) == 1  # the residuals' error bars: sigma of each row
+    bars = residuals.containers[0].lines[2][0].get_segments()
+    assert [seg[1][1] - seg[0][1] for seg in bars] == pytest.approx([2e-3] * 6, rel=1e-12)
+    fig.canvas.draw()
+    labels = [t.get_text() for t in residuals.xaxis.get_majorticklabels() + residuals.xaxis.get_minorticklabels()
+              if t.get_text() and 4 <= t.get_position()[0] <= 80]
+    assert labels == ["10", "5", "20", "50"]  # plain numbers, decades then 2 and 5 (not 3 x 10^1, 4 x 10^1)
