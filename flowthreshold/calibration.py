@@ -414,6 +414,13 @@ def fit(data: Sequence[FitRow] | Iterable[dict], params: Sequence[str] = ("A",),
                  for j, nm in enumerate(names) if min(u[j] - lo[j], hi[j] - u[j]) <= 1e-6 * max(1.0, abs(u[j])))
     if dof == 0:
         warn += ("as many parameters as rows: the fit is exact and has no error estimate",)
+    prof = out["A"].profile_ci95 if "A" in names else None
+    if prof is not None:
+        i = names.index("A")
+        for end, bound, side in ((prof[0], lo[i], "below"), (prof[1], hi[i], "above")):
+            if end == math.exp(bound):
+                warn += (f"the profile interval of A reaches the search bound {end:g}: these data do not bound A "
+                         f"{side}",)
     return FitResult(names, out, fixed, chi2, dof, chi2 / dof if weighted and dof > 0 else None, corr, rows, mvals,
                      res, _trend(rows, res), model.material(u), model.evaluations, warn)
 

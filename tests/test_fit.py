@@ -202,3 +202,15 @@ def test_residuals_at_the_models_rounding_carry_no_trend():
     assert _trend(rows, 0.3 * TREND_FLOOR * ranked) is None  # at the rounding floor: no trend read
     line = _trend(rows, 1e-3 * ranked)
     assert line is not None and "rho = -1.00" in line and "above the model at small sizes" in line
+
+
+def test_a_profile_interval_that_reaches_the_search_bound_says_so():
+    """Thresholds that rise with size (no size effect of this sign exists in the
+    model): the best A is small and the profile interval runs into A's lower search
+    bound, 1e-6, which is then no end of an interval: a warning says A is not bounded
+    below."""
+    rows = [{"configuration": "annular", "size": s, "threshold": t} for s, t in ((5, 0.30), (10, 0.33), (20, 0.36))]
+    F = fit(rows, ("A",))
+    assert F.parameters["A"].profile_ci95[0] == pytest.approx(1e-6, rel=1e-12)
+    assert any("do not bound A below" in w for w in F.warnings)
+    assert not any("bound A above" in w for w in F.warnings)
