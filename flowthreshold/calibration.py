@@ -355,17 +355,19 @@ def fit(data: Sequence[FitRow] | Iterable[dict], params: Sequence[str] = ("A",),
         return got
 
     sol = solve(u0)
-    if "A" in names and k > 1:
-        # a second start: A fitted alone with the others at the first start's values (a 1-D fit,
-        # which finds A from any start); the fit with the smaller chi^2 is kept
+    rounding = float(np.sum((model.w * TREND_FLOOR * np.abs(model.y)) ** 2))  # chi^2 of the model's own rounding
+    if "A" in names and k > 1 and not 2.0 * sol.cost <= rounding:
+        # a second start (unless the first fit reached the model's rounding: the global minimum):
+        # A fitted alone with the others at the first start's values (a 1-D fit, which finds A
+        # from any start; to 1e-8, a start), then all; the fit with the smaller chi^2 is kept
         i = names.index("A")
 
         def only_A(a: np.ndarray) -> np.ndarray:
             return model.residuals(np.concatenate([u0[:i], a, u0[i + 1:]]))
 
         alone = least_squares(only_A, u0[i:i + 1], jac=_jacobian(only_A, ("A",), hi[i:i + 1]),
-                              bounds=(lo[i:i + 1], hi[i:i + 1]), method="trf", x_scale="jac", xtol=1e-14, ftol=1e-14,
-                              gtol=1e-14, max_nfev=MAX_EVALUATIONS)
+                              bounds=(lo[i:i + 1], hi[i:i + 1]), method="trf", x_scale="jac", xtol=1e-8, ftol=1e-8,
+                              gtol=1e-8, max_nfev=MAX_EVALUATIONS)
         other = solve(np.concatenate([u0[:i], alone.x, u0[i + 1:]]))
         if other.cost < sol.cost:
             sol = other
