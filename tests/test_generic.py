@@ -348,6 +348,18 @@ def test_hostile_expressions_are_refused():
             parse_expression(text)
 
 
+def test_expression_nesting_limit_counts_parentheses():
+    """MAX_DEPTH (60) levels: the whole and 59 nested parentheses parse (a parenthesis
+    counted twice refused 30 as "at most 60 levels"); 60 are refused, saying so."""
+    from flowthreshold.stability.fields import MAX_DEPTH
+
+    x = np.linspace(0.0, 1.0, 3)
+    deep = parse_expression("(" * (MAX_DEPTH - 1) + "x" + ")" * (MAX_DEPTH - 1) + "*0.1 + 0.3")
+    assert deep(x) == pytest.approx(0.3 + 0.1 * x, rel=1e-15)
+    with pytest.raises(InputError, match=f"at most {MAX_DEPTH} levels"):
+        parse_expression("(" * MAX_DEPTH + "x" + ")" * MAX_DEPTH)
+
+
 def test_expression_parameters():
     e = parse_expression("mu_w/(1 + x/23.5)")
     assert e.parameters == ("mu_w",) and float(e(0.0, mu_w=0.4)) == 0.4

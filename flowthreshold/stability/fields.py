@@ -31,6 +31,8 @@ from ..errors import InputError
 
 MAX_LENGTH = 1000
 MAX_DEPTH = 60
+"""Nesting levels of a field expression: the whole, and each parenthesis, function
+argument, sign or exponent within it (59 nested parentheses are accepted)."""
 COORDINATES = ("x", "r", "z")
 FUNCTIONS_1 = {"abs": np.abs, "sqrt": np.sqrt, "exp": np.exp, "log": np.log, "sin": np.sin, "cos": np.cos,
                "tanh": np.tanh}
@@ -148,11 +150,9 @@ class _Parser:
             if val in CONSTANTS:
                 return ("num", CONSTANTS[val])
             return ("var", val) if val in COORDINATES else ("par", val)
-        if val == "(":
-            self.enter()
+        if val == "(":  # one level a parenthesis (its expr() enters it)
             node = self.expr()
             self.take(")")
-            self.depth -= 1
             return node
         if kind == "end":
             raise InputError("field expression ends too early (an operand is missing)")
