@@ -347,12 +347,8 @@ def fit(data: Sequence[FitRow] | Iterable[dict], params: Sequence[str] = ("A",),
     u0 = np.clip(np.array(u0), np.array(lo) + 1e-12, np.array(hi) - 1e-12)
 
     def solve(start: np.ndarray):
-        got = least_squares(model.residuals, start, jac=_jacobian(model.residuals, names, hi), bounds=(lo, hi),
-                            method="trf", x_scale="jac", xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=MAX_EVALUATIONS)
-        if got.status == 0:
-            raise ConvergenceError(f"the fit of {', '.join(names)} did not converge in {MAX_EVALUATIONS} evaluations "
-                                   f"of the model (at {_described(model.params(got.x), names)})")
-        return got
+        return least_squares(model.residuals, start, jac=_jacobian(model.residuals, names, hi), bounds=(lo, hi),
+                             method="trf", x_scale="jac", xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=MAX_EVALUATIONS)
 
     sol = solve(u0)
     rounding = float(np.sum((model.w * TREND_FLOOR * np.abs(model.y)) ** 2))  # chi^2 of the model's own rounding
@@ -371,6 +367,9 @@ def fit(data: Sequence[FitRow] | Iterable[dict], params: Sequence[str] = ("A",),
         other = solve(np.concatenate([u0[:i], alone.x, u0[i + 1:]]))
         if other.cost < sol.cost:
             sol = other
+    if sol.status == 0:  # least_squares stopped at max_nfev
+        raise ConvergenceError(f"the fit of {', '.join(names)} did not converge in {MAX_EVALUATIONS} evaluations of "
+                               f"the model (at {_described(model.params(sol.x), names)})")
     if progress is not None:
         progress(1, 2)
     u = sol.x
