@@ -204,26 +204,75 @@ def solve_inward(case, X, amp_guess):
         def start(amp):
             return mp.mpf(0), -amp
 
-    def F(la):
+    def F(la):  # (wall condition, v, the shot stays positive, it blows up: a blown shot appends no low)
         g, dg = start(mp.exp(la))
-        g0, dg0, v, _ = integrate(case, X, mp.mpf(0), g, dg)
-        return wall_value(case, g0, dg0), v
+        lows: list = []
+        g0, dg0, v, _ = integrate(case, X, mp.mpf(0), g, dg, lows=lows)
+        return wall_value(case, g0, dg0), v, bool(lows) and lows[0] > 0, not lows
 
     cache = {}
 
-    def Fv(la):
+    def classify(la):  # (wall condition, the shot stays positive, it blows up)
         if la not in cache:
             cache[la] = F(la)
-        return cache[la][0]
+        return cache[la][0], cache[la][2], cache[la][3]
+
+    def Fv(la):
+        return classify(la)[0]
 
     if case.extent == "inf":  # g(X) ~ g_wall exp(-D(X)), D from where S = 0 (WKB)
         zc = mp.findroot(lambda z: case.S(case.mu(Series.const(z)).c[0]), mp.mpf(1))
         D = mp.quad(lambda z: mp.sqrt(max(-case.S(case.mu(Series.const(z)).c[0]), 0)) / case.A, [zc, X])
         amp_guess = case.S(case.mu_w) / (case.b * case.mu_w) * mp.exp(-D)
     la0 = mp.log(amp_guess)
-    lo, flo, hi, fhi = bracket_additive(Fv, la0, mp.mpf("0.5"))
-    la = illinois(Fv, lo, flo, hi, fhi, mp.mpf(10) ** (-(DPS - 8)))
-    return -F(la)[1]  # integrated from X down to 0: int_X^0 = -int_0^X
+    tol = mp.mpf(10) ** (-(DPS - 8))
+    try:
+        lo, flo, hi, fhi = bracket_additive(Fv, la0, mp.mpf("0.5"))
+        la = illinois(Fv, lo, flo, hi, fhi, tol)
+        found = classify(la)[1]
+    except RuntimeError:
+        found = False
+    if not found:
+        la = positive_root(Fv, classify, la0, tol)
+    classify(la)
+    return -cache[la][1]  # integrated from X down to 0: int_X^0 = -int_0^X
+
+
+def positive_root(Fv, classify, la0, tol):
+    """The root of the wall condition whose shot stays positive (the steady state:
+    unique, since S - c g falls with g), where widening from la0 finds none or one
+    whose shot oscillates through zero: far above the threshold the linear problem
+    has several growing modes, the shots of small amplitude oscillate and the
+    positive steady state lies in a narrow window between the amplitudes whose
+    shots cross zero and those whose shots blow up (ann-26-beads-0.60: a window of
+    ~0.2 in log amplitude, holding two sign changes of the wall condition between
+    two grid points of one sign).  log(amplitude) is scanned from la0 - 12 to
+    la0 + 3 (step 1/4), every sign change refined by Illinois from the top down;
+    then each cell whose ends behave differently (crossing zero, staying positive,
+    blowing up) is scanned at 50 points, from the top down, the same way.
+    ``classify(la)``: (wall condition, the shot stays positive, it blows up)."""
+
+    def search(grid):  # the root with a positive shot, or None; and the grid's classes
+        got = [classify(la) for la in grid]
+        vals = [g[0] for g in got]
+        for i in reversed(range(len(grid) - 1)):
+            if (vals[i] > 0) != (vals[i + 1] > 0):
+                la = illinois(Fv, grid[i], vals[i], grid[i + 1], vals[i + 1], tol)
+                if classify(la)[1]:
+                    return la, got
+        return None, got
+
+    grid = [la0 + mp.mpf(k) / 4 for k in range(-48, 13)]
+    la, got = search(grid)
+    kinds = [(pos, blown) for _, pos, blown in got]
+    for j in reversed(range(len(grid) - 1)):
+        if la is not None:
+            return la
+        if kinds[j] != kinds[j + 1]:
+            la, _ = search([grid[j] + (grid[j + 1] - grid[j]) * mp.mpf(k) / 50 for k in range(51)])
+    if la is not None:
+        return la
+    raise RuntimeError("no root of the wall condition with a positive shot")
 
 
 def bracket_additive(F, x0, step):
@@ -337,9 +386,12 @@ def cases():
     ann("ann-26-0.36", "26", "0.36")
     ann("ann-26-0.36-outer52", "26", "0.36", outer=52)
     ann("ann-11-dirichlet-outer44", "11", "0.75", bc="dirichlet", outer=44)  # threshold 0.653
-    # a Jop-law annulus (ann-26-beads-0.60) is not here: the shooting's bracket search finds no sign change
-    # of the wall condition for it; the Jop law's steady flows are checked here on two chutes and against the
-    # exact first-integral quadrature of planar shear in tests/test_flow.py
+    # glass beads (the Jop law): the annulus far above its threshold 0.439 needs the positive-root search
+    # (positive_root: its small shots oscillate); shear with gravity near its threshold (0.4195), and with a
+    # wall layer 0.0135 below mu_2 at l = 5 (threshold 0.477)
+    ann("ann-26-beads-0.60", "26", "0.60", material="glass-beads")
+    sg("sg-23.5-beads-0.45", "23.5", "0.45", material="glass-beads")
+    sg("sg-5-beads-0.63", "5", "0.63", material="glass-beads")
     chute("chute-20-0.40", "20", "0.40")
     chute("chute-40-0.50-dirichlet", "40", "0.50", bc="dirichlet")  # threshold 0.444
     # glass beads: a wall layer of the Jop law (mu_2 - mu_w = 0.0435 and 0.0135)
