@@ -62,14 +62,14 @@ def _label_regions(ax, x_curve: np.ndarray, y: np.ndarray, xlim: tuple[float, fl
 
 def _log_ticks(axis, lo: float, hi: float) -> None:
     """A logarithmic axis over [lo, hi] labelled in plain numbers: the decades, and 2
-    and 5 between them when it spans less than two decades (matplotlib's own minor
-    labels, 3 x 10^1 and 4 x 10^1, ran into each other there)."""
+    and 5 between them when it spans up to 2.5 decades (matplotlib's own minor
+    labels, 3 x 10^1 and 4 x 10^1, ran into each other on short axes)."""
     from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
     plain = FuncFormatter(lambda v, _: f"{v:g}")
     axis.set_major_formatter(plain)
     axis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))
-    axis.set_minor_formatter(plain if hi < 100.0 * lo else NullFormatter())
+    axis.set_minor_formatter(plain if hi <= 10.0 ** 2.5 * lo else NullFormatter())
 
 
 def _xlim(values: np.ndarray, mu_s: float) -> tuple[float, float]:
@@ -339,7 +339,7 @@ def fit_figure(F):
     _log_ticks(axr.xaxis, *ax.get_xlim())
     ax.set_ylabel(r"threshold ($\mu_w$ or $\tan\theta$)")
     axr.set_ylabel("data - model")
-    axr.set_xlabel("size / d")
+    axr.set_xlabel(f"{cfgs[0].size_symbol}/d" if len(cfgs) == 1 else "size / d")
     fitted = ", ".join(f"{n} = {F.parameters[n].value:.4g}"
                        + (f" ± {F.parameters[n].stderr:.1g}" if np.isfinite(F.parameters[n].stderr) else "")
                        for n in F.names)
