@@ -13,7 +13,8 @@ unwanted one dies out:
 * a semi-infinite layer: from a far point X with the decaying solution
   (linear there: g ~ exp(-D) is below 1e-25 of its peak), inward to the wall;
   two X must agree; the unknown is the amplitude at X, found by Illinois on
-  the wall condition (g' = 0 or g = 0) in log(amplitude);
+  the wall condition (g' = 0 or g = 0) in log(amplitude), the root whose shot
+  stays positive (``positive_root`` searches for it where widening finds another);
 * a finite cell: from the far wall (g' = 0, or g = 0 with the slope unknown)
   inward, the same;
 * the incline (p = z, the g^2 coefficient singular at the free surface): from
