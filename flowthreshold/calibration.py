@@ -42,6 +42,10 @@ to max(|mu_s|, 0.01) in mu_s.  The model values are accurate to ~1e-12, so the d
 to ~1e-6.  (A step relative to the parameter, scipy's diff_step, vanishes at log A = 0:
 the optimiser's first step from A = 0.9 lands there, at A = 1, and every fit of an A
 above 1 ended "not determined", its Jacobian 0.)"""
+PROFILE_XTOL = 1e-4
+"""The profile interval's ends are found to this fraction of A's standard error in log A
+(1e-9 before 0.10.2: ~130 of a fit's ~210 model evaluations went into digits the report
+does not print)."""
 MAX_EVALUATIONS = 400
 """Model evaluations a least-squares fit may take; one that has not converged then is an error."""
 TREND_P = 0.01
@@ -461,7 +465,7 @@ def _profile_interval(model: _Model, u: np.ndarray, i: int, chi2: float, lo, hi,
         for _ in range(40):
             b = min(max(a + side * step, lo[i]), hi[i])
             if profile(b) > 0:
-                root = brentq(profile, min(a, b), max(a, b), xtol=1e-9 * se, rtol=1e-12)
+                root = brentq(profile, min(a, b), max(a, b), xtol=PROFILE_XTOL * se, rtol=1e-12)
                 ends.append(math.exp(root))
                 break
             if b in (lo[i], hi[i]):  # the interval reaches the search bound: A is not bounded on this side
