@@ -355,6 +355,8 @@ def fit(data: Sequence[FitRow] | Iterable[dict], params: Sequence[str] = ("A",),
                              method="trf", x_scale="jac", xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=MAX_EVALUATIONS)
 
     sol = solve(u0)
+    if progress is not None:  # three stages: the fit, the second start, the profile interval
+        progress(1, 3)
     rounding = float(np.sum((model.w * TREND_FLOOR * np.abs(model.y)) ** 2))  # chi^2 of the model's own rounding
     if "A" in names and k > 1 and not 2.0 * sol.cost <= rounding:
         # a second start (unless the first fit reached the model's rounding: the global minimum):
@@ -375,7 +377,7 @@ def fit(data: Sequence[FitRow] | Iterable[dict], params: Sequence[str] = ("A",),
         raise ConvergenceError(f"the fit of {', '.join(names)} did not converge in {MAX_EVALUATIONS} evaluations of "
                                f"the model (at {_described(model.params(sol.x), names)})")
     if progress is not None:
-        progress(1, 2)
+        progress(2, 3)
     u = sol.x
     r = model.residuals(u)
     chi2 = float(r @ r)
@@ -411,7 +413,7 @@ def fit(data: Sequence[FitRow] | Iterable[dict], params: Sequence[str] = ("A",),
                                  se=float(se_u[i]))
         out["A"] = Parameter("A", out["A"].value, out["A"].stderr, out["A"].ci95, prof)
     if progress is not None:
-        progress(2, 2)
+        progress(3, 3)
     mvals = model.values(u)
     res = model.y - mvals
     fixed = {nm: v for nm, v in values.items() if nm not in names and not (nm == "b" and not material.law.affine)}

@@ -214,3 +214,12 @@ def test_a_profile_interval_that_reaches_the_search_bound_says_so():
     assert F.parameters["A"].profile_ci95[0] == pytest.approx(1e-6, rel=1e-12)
     assert any("do not bound A below" in w for w in F.warnings)
     assert not any("bound A above" in w for w in F.warnings)
+
+
+def test_fit_reports_its_three_stages():
+    """The progress callback (the command line's bar): the fit, the second start, the
+    profile interval."""
+    calls = []
+    fit(_rows(TRUE, [("annular", (5, 10, 20, 40))], 1e-3, np.random.default_rng(1)), ("A", "mu_s"),
+        progress=lambda done, total: calls.append((done, total)))
+    assert calls == [(1, 3), (2, 3), (3, 3)]
