@@ -266,6 +266,16 @@ def test_thresholds_with_hard_bracket_ends(field, domain, name, bracket):
     assert abs(at.growth_rate) <= abs(r.slope) * r.error_estimate + at.error_estimate
 
 
+def test_pencil_threshold_of_a_field_whose_slope_underflows():
+    """mu = mu_w exp(-x) on [0, inf): d mu / d mu_w underflows far out, where the
+    bound below which S < 0 is +inf; the division overflowed with a RuntimeWarning
+    (an error in this test run). The pencil route then agrees with the bracket scan."""
+    pencil = eigen_study(field="mu_w*exp(-x)", domain=(0.0, INF), threshold_in="mu_w", rtol=1e-10)
+    scan = eigen_study(field="mu_w*exp(-x)", domain=(0.0, INF), threshold_in="mu_w", bracket=(0.3, 5.0), rtol=1e-10)
+    assert pencil.result.method == "pencil" and scan.result.method == "scan"
+    assert abs(pencil.result.threshold - scan.result.threshold) <= pencil.result.error_estimate + scan.result.error_estimate
+
+
 def test_non_affine_threshold_uniform_field_exact():
     """mu = a^2 between two Dirichlet walls (quadratic in a, so the scan route):
     the threshold is a^2 = mu_s + (pi A / L)^2 exactly."""

@@ -159,7 +159,8 @@ def pencil_threshold(family: Family, rtol: float = 1e-10, guess: float | None = 
         raise InputError(f"d mu/d {family.name} must be >= 0 and not zero on the domain for the pencil route; "
                          "give a bracket lo:hi to root-find instead")
     pos = w1 > 0
-    p_min = float(np.min(-w0[pos] / w1[pos]))  # below it S < 0 everywhere: no flow
+    with np.errstate(over="ignore"):  # d mu/d p underflowing far out (mu_w exp(-x)): S < 0 there at any p, inf
+        p_min = float(np.min(-w0[pos] / w1[pos]))  # below it S < 0 everywhere: no flow
     base = max(p_min, 0.0)
     p_g = guess if guess is not None else base + max(1e-2 * abs(p_min), 1e-3)
     tau_g = max(math.sqrt(0.01 * rtol), 1e-8)
