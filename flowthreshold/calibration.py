@@ -277,6 +277,18 @@ def _described(values: dict[str, float], names: Sequence[str]) -> str:
     return ", ".join(f"{nm} = {values[nm]:.6g}" for nm in names)
 
 
+def _least_squares(fun: Callable[[np.ndarray], np.ndarray], start, names: Sequence[str], lo: Sequence[float],
+                   hi: Sequence[float], tol: float, gtol: float | None = None, max_nfev: int | None = None):
+    """scipy's least_squares (trust region with bounds, ``x_scale="jac"``) on ``fun``
+    from ``start`` over the parameters ``names``, with :func:`_jacobian`, xtol = ftol =
+    ``tol``, gtol = ``tol`` and max_nfev = MAX_EVALUATIONS unless given."""
+    from scipy.optimize import least_squares
+
+    return least_squares(fun, start, jac=_jacobian(fun, names, hi), bounds=(lo, hi), method="trf", x_scale="jac",
+                         xtol=tol, ftol=tol, gtol=tol if gtol is None else gtol,
+                         max_nfev=MAX_EVALUATIONS if max_nfev is None else max_nfev)
+
+
 def _jacobian(fun: Callable[[np.ndarray], np.ndarray], names: Sequence[str], hi: Sequence[float]
               ) -> Callable[[np.ndarray], np.ndarray]:
     """The Jacobian of ``fun`` by forward differences of STEP (see there), stepping
@@ -308,8 +320,6 @@ def fit(data: Sequence[FitRow] | Iterable[dict], params: Sequence[str] = ("A",),
     >>> round(fit(rows, ("A",)).parameters["A"].value, 8)
     0.8
     """
-    from scipy.optimize import least_squares
-
     items = list(data)
     rows: tuple[FitRow, ...] = tuple(r for r in items if isinstance(r, FitRow)) \
         if items and all(isinstance(r, FitRow) for r in items) else \
@@ -349,12 +359,7 @@ def fit(data: Sequence[FitRow] | Iterable[dict], params: Sequence[str] = ("A",),
             lo.append(math.log(1e-6))
             hi.append(math.log(1e6))
     u0 = np.clip(np.array(u0), np.array(lo) + 1e-12, np.array(hi) - 1e-12)
-
-    def solve(start: np.ndarray):
-        return least_squares(model.residuals, start, jac=_jacobian(model.residuals, names, hi), bounds=(lo, hi),
-                             method="trf", x_scale="jac", xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=MAX_EVALUATIONS)
-
-    sol = solve(u0)
+    sol = _least_squares(model.residuals, u0, names, lo, hi, 1e-14)
     if progress is not None:  # three stages: the fit, the second start, the profile interval
         progress(1, 3)
     rounding = float(np.sum((model.w * TREND_FLOOR * np.abs(model.y)) ** 2))  # chi^2 of the model's own rounding
@@ -367,10 +372,8 @@ def fit(data: Sequence[FitRow] | Iterable[dict], params: Sequence[str] = ("A",),
         def only_A(a: np.ndarray) -> np.ndarray:
             return model.residuals(np.concatenate([u0[:i], a, u0[i + 1:]]))
 
-        alone = least_squares(only_A, u0[i:i + 1], jac=_jacobian(only_A, ("A",), hi[i:i + 1]),
-                              bounds=(lo[i:i + 1], hi[i:i + 1]), method="trf", x_scale="jac", xtol=1e-8, ftol=1e-8,
-                              gtol=1e-8, max_nfev=MAX_EVALUATIONS)
-        other = solve(np.concatenate([u0[:i], alone.x, u0[i + 1:]]))
+        alone = _least_squares(only_A, u0[i:i + 1], ("A",), lo[i:i + 1], hi[i:i + 1], 1e-8)
+        other = _least_squares(model.residuals, np.concatenate([u0[:i], alone.x, u0[i + 1:]]), names, lo, hi, 1e-14)
         if other.cost < sol.cost:
             sol = other
     if sol.status == 0:  # least_squares stopped at max_nfev
@@ -436,7 +439,7 @@ def _profile_interval(model: _Model, u: np.ndarray, i: int, chi2: float, lo, hi,
                       ) -> tuple[float, float] | None:
     """Where the chi^2 minimised over the other parameters rises by 3.84 (times the
     residual variance when unweighted) on each side of the best log A."""
-    from scipy.optimize import brentq, least_squares
+    from scipy.optimize import brentq
 
     others = [j for j in range(u.size) if j != i]
     target = chi2 + CHI2_95_1 * scale
@@ -454,9 +457,8 @@ def _profile_interval(model: _Model, u: np.ndarray, i: int, chi2: float, lo, hi,
             full[others] = w
             return model.residuals(full)
 
-        s = least_squares(sub, u[others], jac=_jacobian(sub, [model.names[j] for j in others], [hi[j] for j in others]),
-                          bounds=([lo[j] for j in others], [hi[j] for j in others]), method="trf", x_scale="jac",
-                          xtol=1e-12, ftol=1e-12, max_nfev=200)
+        s = _least_squares(sub, u[others], [model.names[j] for j in others], [lo[j] for j in others],
+                           [hi[j] for j in others], 1e-12, gtol=1e-8, max_nfev=200)
         return float(2 * s.cost) - target
 
     if not profile(float(u[i])) < 0:  # the best fit's own profile is not below the target: nothing to bracket
