@@ -192,8 +192,8 @@ def critical_size(configuration: str | Configuration, mu_wall: float | None = No
             # none below (never), or one above (unresolved), the point .where next to a
             # law's pole: above mu_wall too, so this size is below the critical one; the
             # bound stands in for the value (the bracket only needs its sign)
-            if isinstance(exc, NoThresholdError) and exc.reason != "never" or exc.where is None or \
-                    not exc.where > excess:
+            if (isinstance(exc, NoThresholdError) and exc.reason != "never") or exc.where is None \
+                    or not exc.where > excess:
                 raise
             return math.log(exc.where) - math.log(excess)
         last[logsize] = s

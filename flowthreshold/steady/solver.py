@@ -821,6 +821,10 @@ def at_speed(ff: FlowFamily, target: float, p_c: float, p_max: float, rtol: floa
         resolved = Resolved.design(ff, p_max if p_guess is None else min(p_max, p_c + 2 * (p_guess - p_c)))
     floor = p_c + 1e-15 * max(abs(p_c), 1.0)
     redesigned = False
+
+    def made_for(q: float) -> tuple[Resolved, None, float]:  # (resolved, start, p_guess) of a fresh mesh for q
+        return Resolved.design(ff, q), None, q
+
     for _round in range(ROUNDS):
         coarse, fine = resolved.systems()
         same = start is not None and np.array_equal(start.mesh.edges, resolved.mesh.edges)
@@ -836,7 +840,7 @@ def at_speed(ff: FlowFamily, target: float, p_c: float, p_max: float, rtol: floa
             p0 = min(max(p_guess if p_guess is not None else p_c + 0.01 * (p_max - p_c), floor), p_max)
             got, elsewhere = _approach_here(coarse, target, p0, p_c, p_max, 1e-2, _round == ROUNDS - 1)
             if got is None:
-                resolved, start, p_guess = Resolved.design(ff, elsewhere), None, elsewhere
+                resolved, start, p_guess = made_for(elsewhere)
                 continue
             g0, p0 = got
 
@@ -845,11 +849,11 @@ def at_speed(ff: FlowFamily, target: float, p_c: float, p_max: float, rtol: floa
             g, p, its, noise = bordered(coarse, target, g0, p0, p_c, p_max)
         except ConvergenceError:
             if may_redesign and _made_elsewhere(resolved, p0, p_c, p_max):
-                resolved, start, p_guess, redesigned = Resolved.design(ff, p0), None, p0, True
+                (resolved, start, p_guess), redesigned = made_for(p0), True
                 continue
             got, elsewhere = _approach_here(coarse, target, p0, p_c, p_max, 1e-6, _round == ROUNDS - 1)
             if got is None:
-                resolved, start, p_guess = Resolved.design(ff, elsewhere), None, elsewhere
+                resolved, start, p_guess = made_for(elsewhere)
                 continue
             g0, p0 = got
             g, p, its, noise = bordered(coarse, target, g0, p0, p_c, p_max)
@@ -859,7 +863,7 @@ def at_speed(ff: FlowFamily, target: float, p_c: float, p_max: float, rtol: floa
                               f"({p_max:.6g}, where the speed is {reached:.6g})", reached)
         noisy = not em.meets(em.estimate(noise * abs(p), 0.0), p, rtol)
         if may_redesign and noisy and _made_elsewhere(resolved, p, p_c, p_max):
-            resolved, start, p_guess, redesigned = Resolved.design(ff, p), None, p, True
+            (resolved, start, p_guess), redesigned = made_for(p), True
             continue
         bad = np.nonzero(tails(coarse.mesh, g) > TAIL_TOL)[0]
         if bad.size and _round < ROUNDS - 1:
@@ -882,7 +886,7 @@ def at_speed(ff: FlowFamily, target: float, p_c: float, p_max: float, rtol: floa
                                        f"relative error {err_p / max(abs(pF), 1e-300):.1e})", err_p / max(abs(pF), 1e-300))
             return state, resolved
         if may_redesign and _made_elsewhere(resolved, pF, p_c, p_max):  # its rounding, not its resolution
-            resolved, start, p_guess, redesigned = Resolved.design(ff, pF), None, pF, True
+            (resolved, start, p_guess), redesigned = made_for(pF), True
             continue
         worst = np.argsort(tails(fine.mesh, gF))[-max(1, resolved.mesh.elements // 4):]
         resolved, start, p_guess = resolved.split(worst), None, pF
