@@ -205,21 +205,18 @@ def solve_inward(case, X, amp_guess):
         def start(amp):
             return mp.mpf(0), -amp
 
-    def F(la):  # (wall condition, v, the shot stays positive, it blows up: a blown shot appends no low)
-        g, dg = start(mp.exp(la))
-        lows: list = []
-        g0, dg0, v, _ = integrate(case, X, mp.mpf(0), g, dg, lows=lows)
-        return wall_value(case, g0, dg0), v, bool(lows) and lows[0] > 0, not lows
-
     cache = {}
 
-    def classify(la):  # (wall condition, the shot stays positive, it blows up)
+    def shot(la):  # (wall condition, v, the shot stays positive, it blows up: a blown shot appends no low)
         if la not in cache:
-            cache[la] = F(la)
-        return cache[la][0], cache[la][2], cache[la][3]
+            g, dg = start(mp.exp(la))
+            lows: list = []
+            g0, dg0, v, _ = integrate(case, X, mp.mpf(0), g, dg, lows=lows)
+            cache[la] = wall_value(case, g0, dg0), v, bool(lows) and lows[0] > 0, not lows
+        return cache[la]
 
     def Fv(la):
-        return classify(la)[0]
+        return shot(la)[0]
 
     if case.extent == "inf":  # g(X) ~ g_wall exp(-D(X)), D from where S = 0 (WKB)
         zc = mp.findroot(lambda z: case.S(case.mu(Series.const(z)).c[0]), mp.mpf(1))
@@ -230,16 +227,15 @@ def solve_inward(case, X, amp_guess):
     try:
         lo, flo, hi, fhi = bracket_additive(Fv, la0, mp.mpf("0.5"))
         la = illinois(Fv, lo, flo, hi, fhi, tol)
-        found = classify(la)[1]
+        found = shot(la)[2]
     except RuntimeError:
         found = False
     if not found:
-        la = positive_root(Fv, classify, la0, tol)
-    classify(la)
-    return -cache[la][1]  # integrated from X down to 0: int_X^0 = -int_0^X
+        la = positive_root(shot, la0, tol)
+    return -shot(la)[1]  # integrated from X down to 0: int_X^0 = -int_0^X
 
 
-def positive_root(Fv, classify, la0, tol):
+def positive_root(shot, la0, tol):
     """The root of the wall condition whose shot stays positive (the steady state:
     unique, since S - c g falls with g), where widening from la0 finds none or one
     whose shot oscillates through zero: far above the threshold the linear problem
@@ -251,21 +247,24 @@ def positive_root(Fv, classify, la0, tol):
     la0 + 3 (step 1/4), every sign change refined by Illinois from the top down;
     then each cell whose ends behave differently (crossing zero, staying positive,
     blowing up) is scanned at 50 points, from the top down, the same way.
-    ``classify(la)``: (wall condition, the shot stays positive, it blows up)."""
+    ``shot(la)``: (wall condition, v, the shot stays positive, it blows up)."""
 
-    def search(grid):  # the root with a positive shot, or None; and the grid's classes
-        got = [classify(la) for la in grid]
+    def Fv(la):
+        return shot(la)[0]
+
+    def search(grid):  # the root with a positive shot, or None; and the grid's shots
+        got = [shot(la) for la in grid]
         vals = [g[0] for g in got]
         for i in reversed(range(len(grid) - 1)):
             if (vals[i] > 0) != (vals[i + 1] > 0):
                 la = illinois(Fv, grid[i], vals[i], grid[i + 1], vals[i + 1], tol)
-                if classify(la)[1]:
+                if shot(la)[2]:
                     return la, got
         return None, got
 
     grid = [la0 + mp.mpf(k) / 4 for k in range(-48, 13)]
     la, got = search(grid)
-    kinds = [(pos, blown) for _, pos, blown in got]
+    kinds = [(pos, blown) for _, _, pos, blown in got]
     for j in reversed(range(len(grid) - 1)):
         if la is not None:
             return la
