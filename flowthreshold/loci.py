@@ -145,7 +145,8 @@ same: the points of n nodes are among those of 2n - 1, so 25 -> 49 costs 24 more
 solves (as 25 -> 33) where 33 -> 65 costs 32.  21 (and 41 after it) is shear with
 gravity's start for ranges up to e^5; 257 and 513 serve wide loci of many points (a
 chute locus over W/d = 0.01..1e6: 257 or 513 nodes, its widths below 0.1 A in
-mpmath); ``worth`` keeps every count below half the points."""
+mpmath); ``worth`` keeps every count below half the points.  A nested route
+(Route.nested: the any-law routes) doubles instead, n -> 2n - 1 from its start."""
 CHECKS = 4
 
 
@@ -212,7 +213,10 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
         return n + CHECKS <= grid.size // 2
 
     first = next(n for width, n in routes[0].node_start if b - a <= width)
-    counts = [n for n in NODES if n >= first and worth(n)]
+    if routes[0].nested:  # n -> 2n - 1, every count's nodes among the next's
+        counts = [m for m in ((first - 1) * 2 ** k + 1 for k in range(12)) if worth(m)]
+    else:
+        counts = [n for n in NODES if n >= first and worth(n)]
     guide = None  # the coefficients of the last count that fell short: starts for the next
     try:
         while counts:
@@ -232,10 +236,11 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
             node_rel = max(v.error / v.excess for v in sv)
             est = em.SAFETY * chebfit.tail(c) + chebfit.lebesgue(n) * node_rel + em.SAFETY * 8 * em.EPS
             if est > 0.5 * tol:
-                # skip the counts that the coefficients' decay says fall short
-                want = chebfit.needed(c, max(0.5 * tol - chebfit.lebesgue(4 * n) * node_rel, 0.05 * tol) / em.SAFETY)
-                counts = sorted((m for m in counts if m >= min(want, NODES[-1])),
-                                key=lambda m: (sum(float(t) not in cache for t in chebfit.nodes(m, a, b)), -m))
+                if not routes[0].nested:  # skip the counts that the coefficients' decay says fall short
+                    want = chebfit.needed(c, max(0.5 * tol - chebfit.lebesgue(4 * n) * node_rel, 0.05 * tol)
+                                          / em.SAFETY)
+                    counts = sorted((m for m in counts if m >= min(want, NODES[-1])),
+                                    key=lambda m: (sum(float(t) not in cache for t in chebfit.nodes(m, a, b)), -m))
                 guide = c
                 continue
             direct = nodes(pick, c)

@@ -61,8 +61,8 @@ class Law:
         """(source_excess, dsource_excess) at once (a law may share their work)."""
         return self.source_excess(e, gap), self.dsource_excess(e, gap)
 
-    def excess_for_source(self, E: float) -> float:
-        """The excess e > 0 with S(mu_s + e) = E (E >= 0)."""
+    def excess_for_source(self, E):
+        """The excess e > 0 with S(mu_s + e) = E (E >= 0; an array: each)."""
         raise NotImplementedError
 
     def local_fluidity(self, mu, p=1.0):
@@ -113,8 +113,9 @@ class LinearLaw(Law):
     def dsource_excess(self, e, gap=None):
         return np.ones_like(np.asarray(e, float))
 
-    def excess_for_source(self, E: float) -> float:
-        return float(E)
+    def excess_for_source(self, E):
+        E = np.asarray(E, float)
+        return float(E) if E.ndim == 0 else E * 1.0
 
     def with_mu_s(self, mu_s: float) -> LinearLaw:
         return replace(self, mu_s=mu_s)
@@ -183,8 +184,10 @@ class JopLaw(Law):
     def dsource_excess(self, e, gap=None):
         return self.source_pair(e, gap)[1]
 
-    def excess_for_source(self, E: float) -> float:
-        return float(E) * self.dmu / (self.dmu + float(E))
+    def excess_for_source(self, E):
+        E = np.asarray(E, float)
+        e = E * self.dmu / (self.dmu + E)
+        return float(e) if e.ndim == 0 else e
 
     def with_mu_s(self, mu_s: float) -> JopLaw:
         return replace(self, mu_s=mu_s)

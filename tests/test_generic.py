@@ -632,7 +632,12 @@ def test_a_locus_proves_no_threshold_at_most_twice(monkeypatch):
     bad = [p for p in L.points if p.result is None]
     edge = max(p.size for p in bad)
     assert len(proofs) <= 2 and max(proofs) == edge and 8.5 < edge < 10.0
-    assert min(proofs) > 0.75 * edge  # a node next to the edge, not the smallest one (4.0)
+    from flowthreshold.configurations.base import LAW_NODE_START
+    from flowthreshold.numerics import chebfit
+
+    first = np.exp(chebfit.nodes(LAW_NODE_START[0][1], np.log(4.0), np.log(400.0)))
+    # the largest node without a threshold, not the smallest (4.0)
+    assert min(proofs) == pytest.approx(max(first[first < edge]), rel=1e-12) and min(proofs) > 4.0
     assert all("no threshold" in p.status for p in bad)
     assert all(p.result is not None and p.result.excess > 0 for p in L.points if p.size > edge)
 

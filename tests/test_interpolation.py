@@ -124,21 +124,27 @@ def test_the_coefficient_forecast_of_a_geometric_decay():
 
 @pytest.mark.parametrize("config, nodes", [("annular", 49), ("chute", 49), ("shear-gravity", 25)])
 def test_a_jop_locus_takes_the_cheapest_node_count_that_suffices(config, nodes, monkeypatch):
-    """Glass-bead loci over 1..200 at the default 1e-10: from 25 nodes the annulus and
-    the chute go on to 49 (24 more solves; 33 -> 65 cost 32), shear-gravity stops at
-    25; the nodes and the four checks are all the route's solves (each node once,
-    none from scratch twice), and the checks agree with the interpolant."""
+    """Glass-bead loci over 1..200 at the default 1e-10: the nested counts 7, 13, 25,
+    49 (each count's nodes among the next's), the annulus and the chute going on to 49,
+    shear-gravity stopping at 25; the first 7 solved one by one, every later node and
+    the four checks at once from the interpolant (none left to the one-size route);
+    each node solved once, and the checks agree with the interpolant."""
     cfg = ft.configurations.get(config)
-    calls = []
-    real = type(cfg).spectral_law
+    calls, stacked = [], []
+    real, at_once = type(cfg).spectral_law, type(cfg).spectral_law_started
 
     def counted(self, size, material, walls, rtol, start=None):
         calls.append(size)
         return real(self, size, material, walls, rtol, start=start)
 
+    def counted_many(self, sizes, starts, material, walls):
+        stacked.extend(np.asarray(sizes).tolist())
+        return at_once(self, sizes, starts, material, walls)
+
     monkeypatch.setattr(type(cfg), "spectral_law", counted)
+    monkeypatch.setattr(type(cfg), "spectral_law_started", counted_many)
     L = ft.locus(config, np.geomspace(1.0, 200.0, 200), ft.GLASS_BEADS)
     assert L.route == f"chebyshev interpolation in log(size), {nodes} nodes"
-    assert len(calls) == nodes + 4 and len(set(calls)) == nodes + 4
+    assert len(calls) == 7 and len(stacked) == nodes - 7 + 4 and len(set(calls + stacked)) == nodes + 4
     rel = L.error_estimates / L.excess
     assert np.all(rel <= 0.5e-10) and np.all(rel > 0)

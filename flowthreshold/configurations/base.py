@@ -10,7 +10,7 @@ from the object.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -74,7 +74,9 @@ class Route:
     (largest width of the log(size) range, node count), in order).  ``refine(sizes,
     starts, material, walls)``, a Newton route's ``many`` from a start excess given
     for each size (the interpolant of the nodes already solved, when an interpolated
-    locus adds nodes: see :func:`started`)."""
+    locus adds nodes).  ``nested``: the node counts double (n -> 2n - 1, whose points
+    hold n's), each count's interpolant starting the next count's solves by
+    ``refine``, instead of the count the coefficients' decay forecasts (loci.NODES)."""
 
     method: str
     solve: Callable[[float, Material, Walls, float], Solve]
@@ -83,16 +85,20 @@ class Route:
     interpolate: bool = False
     interpolate_from: int = 0
     node_start: tuple[tuple[float, int], ...] = ((3.0, 17), (7.0, 25), (math.inf, 33))
+    nested: bool = False
 
 
-LAW_NODE_START = ((3.0, 17), (math.inf, 25))
-"""Route.node_start of the any-law routes: from 25 nodes the next count is 49 (24 more
-solves; loci.NODES), which met the default 1e-10 of the glass-bead loci over sizes
-1..200 where 33 did not for annular shear and the chute (coefficient tails at 25 /
-49 nodes: annular 1.3e-8 / 7e-16, chute 2.8e-6 / 5e-12, shear-gravity 5e-12: 25
-suffice); 33 -> 65 cost 32 more solves.  The
-linear law's default: 25 nodes met 1e-12 on 40 random loci of annular shear and
-shear with gravity over every range up to e^7.1 and missed on some from e^7.5."""
+LAW_NODE_START = ((math.inf, 7),)
+"""Route.node_start of the any-law routes, which are nested (Route.nested): 7 nodes
+solved one by one (continued from size to size), then 13, 25, 49, ... each from the
+interpolant of the count before, solved at once (numerics.lawroots).  The
+interpolants' starts on the glass-bead loci over sizes 1..200 (annular shear, chute,
+shear with gravity): within 3e-3, 1.2e-2, 9e-5 of the roots from 7 nodes, 3e-5,
+6e-4, 2e-7 from 13, 6e-9, 9e-7, 1e-13 from 25; the default 1e-10 takes 49 nodes for
+the first two (coefficient tails at 25 / 49: 1.3e-8 / 7e-16 and 2.8e-6 / 5e-12) and
+25 for the third (5e-12).  The linear law's default: 25 nodes met 1e-12 on 40
+random loci of annular shear and shear with gravity over every range up to e^7.1
+and missed on some from e^7.5."""
 
 
 @dataclass(frozen=True)
@@ -293,14 +299,14 @@ class Configuration:
         return f"<configuration {self.name}>"
 
 
-def wall_gap(c, e: float, material: Material):
+def wall_gap(c, e, material: Material):
     """mu_max - mu where mu = mu_w f, mu_w = mu_s + e, c = 1 - f:
     (mu_max - mu_w) + mu_w c, without cancellation at the wall, where a law singular at
     mu_max (Jop) needs it."""
     return (material.law.mu_max - material.mu_s - e) + (material.mu_s + e) * c
 
 
-def law_source(material: Material, f, c, e: float) -> tuple[np.ndarray, np.ndarray]:
+def law_source(material: Material, f, c, e) -> tuple[np.ndarray, np.ndarray]:
     """S(mu) and dS/dmu where mu = mu_w f (c = 1 - f, both given without cancellation),
     formed from the excess e f - mu_s c and, for a law singular at mu_max, the gap
     :func:`wall_gap`."""
@@ -395,56 +401,120 @@ def law_forms(material: Material, parts: Callable[[Mesh], tuple], left: End, rig
     return make
 
 
-def continued(solve: Callable[..., Solve]) -> Callable[[np.ndarray, Material, Walls], list]:
+def law_guess(cfg: Configuration, size: float, material: Material, walls: Walls) -> float:
+    """A first excess for a law not affine in mu: the linear law's large-size threshold
+    (Configuration.asymptotic) mapped through the law (Law.excess_for_source), at most
+    half the way to mu_max."""
+    e = cfg.asymptotic(size, material, walls)
+    top = material.law.mu_max - material.mu_s
+    return min(material.law.excess_for_source(e), 0.5 * top) if math.isfinite(top) else e
+
+
+def continued(cfg: Configuration, solve: Callable[..., Solve]) -> Callable[[np.ndarray, Material, Walls], list]:
     """A ``many`` for a Newton route: ``solve(size, material, walls, rtol, start=e0)``
-    at ascending sizes, each started from the excess extrapolated in log-log by the
-    parabola through the three sizes before it (the line through two for the second
-    and third; Newton then takes ~3 steps instead of ~8).  The start only
-    speeds the solve: each size is solved, bracketed and estimated as on its own.
-    None where the route fails (left to the route chain)."""
+    from the largest size down, in terms of the law's source at the wall S(e): each
+    started where S is the linear law's large-size threshold (Configuration.asymptotic)
+    times the ratio of S(root) to it, extrapolated in log size by the parabola through
+    the three sizes before (the line through two, the ratio itself after one; 1 at the
+    first).  The asymptote carries the size dependence, and S resolves the gap to a
+    pole at mu_max, where small sizes' roots crowd: the starts of the 7 nodes of a
+    glass-bead locus over 1..200 come within ~2 % of S (they were 4-36 % of the excess
+    extrapolated alone at ascending sizes, and at size 1 a start 2 % off in the excess
+    lies beyond mu_max).  The start only speeds the solve: each size is solved,
+    bracketed and estimated as on its own.  None where the route fails (left to the
+    route chain)."""
 
     def many(sizes: np.ndarray, material: Material, walls: Walls) -> list:
+        law = material.law
         sizes = np.asarray(sizes, float)
         out: list = [None] * sizes.size
-        done: list[tuple[float, float]] = []  # (log size, log excess) of the last solves
-        for k in np.argsort(sizes).tolist():
-            t = math.log(float(sizes[k]))
-            start = None
-            if len(done) >= 3 and done[-1][0] > done[-2][0] > done[-3][0]:
+        done: list[tuple[float, float]] = []  # (log size, log(S(root) / asymptote)) of the last solves
+        for k in np.argsort(-sizes, kind="stable").tolist():
+            size = float(sizes[k])
+            t = math.log(size)
+            linear = cfg.asymptotic(size, material, walls)
+            y = 0.0
+            if len(done) >= 3 and done[-1][0] < done[-2][0] < done[-3][0]:
                 (t0, y0), (t1, y1), (t2, y2) = done[-3:]  # the parabola through the last three
                 d01, d12 = (y1 - y0) / (t1 - t0), (y2 - y1) / (t2 - t1)
-                start = math.exp(y2 + d12 * (t - t2) + (d12 - d01) / (t2 - t0) * (t - t2) * (t - t1))
-            elif len(done) >= 2 and done[-1][0] > done[-2][0]:
+                y = y2 + d12 * (t - t2) + (d12 - d01) / (t2 - t0) * (t - t2) * (t - t1)
+            elif len(done) >= 2 and done[-1][0] < done[-2][0]:
                 (t0, y0), (t1, y1) = done[-2], done[-1]
-                start = math.exp(y1 + (y1 - y0) / (t1 - t0) * (t - t1))
+                y = y1 + (y1 - y0) / (t1 - t0) * (t - t1)
             elif done:
-                start = math.exp(done[-1][1])
+                y = done[-1][1]
+            if done:  # an extrapolation within a factor e of the ratios seen (far off near a pole)
+                seen = [r for _, r in done]
+                y = min(max(y, min(seen) - 1.0), max(seen) + 1.0)
             try:
-                sv = solve(float(sizes[k]), material, walls, 0.0, start=start)
+                sv = solve(size, material, walls, 0.0, start=law.excess_for_source(linear * math.exp(y)))
             except ConvergenceError:
                 continue
             out[k] = sv
             if sv.excess > 0:
-                done.append((t, math.log(sv.excess)))
+                done.append((t, math.log(float(law.source_excess(sv.excess)) / linear)))
         return out
 
     return many
 
 
-def started(solve: Callable[..., Solve]) -> Callable[[np.ndarray, np.ndarray, Material, Walls], list]:
-    """A ``Route.refine`` for a Newton route: ``solve(size, material, walls, rtol,
-    start=e0)`` at every size from the excess ``starts`` gives for it (an interpolant
-    of solved sizes, accurate to ~1e-8 where a locus adds nodes, against ~1e-3 for the
-    extrapolation of :func:`continued`: Newton then takes a coarse step or two fewer).
-    As there, the start only speeds the solve; None where the route fails."""
-
-    def refine(sizes: np.ndarray, starts: np.ndarray, material: Material, walls: Walls) -> list:
-        out: list = []
-        for size, e0 in zip(np.asarray(sizes, float).tolist(), np.asarray(starts, float).tolist(), strict=True):
+def one_by_one(out: list, sizes: np.ndarray, starts: np.ndarray, solve: Callable[[float, float], Solve]) -> list:
+    """``out`` with each None solved alone from its start, ``solve(size, e0)``; None
+    where that fails (ConvergenceError)."""
+    for k, (size, e0) in enumerate(zip(np.asarray(sizes, float).tolist(), np.asarray(starts, float).tolist(),
+                                       strict=True)):
+        if out[k] is None:
             try:
-                out.append(solve(size, material, walls, 0.0, start=e0))
+                out[k] = solve(size, e0)
             except ConvergenceError:
-                out.append(None)
-        return out
+                pass
+    return out
 
-    return refine
+
+STACK_COST = 24.0
+"""The fixed cost of solving one stack of meshes at once (numerics.lawroots.law_roots),
+and the cost of one size solved alone, in units of one member's work per element
+(measured on the glass-bead loci: a stack ~0.6 ms, its members ~0.025 ms per element
+each, a size alone ~0.6 ms): what :func:`structures` weighs."""
+
+
+def structures(edges: Sequence[np.ndarray]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(indices, stacked edges) of the stacks the meshes ``edges`` are solved in: meshes
+    of neighbouring element counts share a stack, each padded to the largest count
+    (its longest elements halved: a finer mesh than its own, and each member's
+    estimate is still its own), where that costs less than a stack each
+    (STACK_COST); a group cheaper solved one by one (a lone mesh) is left out, as
+    are meshes of fewer than two elements."""
+    groups: dict[int, list[int]] = {}
+    for k, ed in enumerate(edges):
+        if ed.size >= 3:
+            groups.setdefault(ed.size - 1, []).append(k)
+    counts = sorted(groups)
+    # best[j]: the cheapest way to solve the meshes of the first j counts; a stack
+    # covers counts i..j-1 at the largest, count j-1, or they are solved alone
+    best = [0.0] + [math.inf] * len(counts)
+    how: list[tuple[int, bool]] = [(0, False)] * (len(counts) + 1)
+    for j in range(1, len(counts) + 1):
+        for i in range(j):
+            n = sum(len(groups[c]) for c in counts[i:j])
+            for stacked, cost in ((True, STACK_COST + n * counts[j - 1]), (False, n * STACK_COST)):
+                if best[i] + cost < best[j]:
+                    best[j], how[j] = best[i] + cost, (i, stacked)
+    out: list[tuple[np.ndarray, np.ndarray]] = []
+    j = len(counts)
+    while j > 0:
+        i, stacked = how[j]
+        if stacked:
+            rows = [k for c in counts[i:j] for k in groups[c]]
+            out.append((np.array(rows), np.stack([_halved(edges[k], counts[j - 1]) for k in rows])))
+        j = i
+    return out
+
+
+def _halved(edges: np.ndarray, count: int) -> np.ndarray:
+    """``edges`` with the longest element halved until there are ``count``."""
+    ed = [float(x) for x in edges]
+    while len(ed) - 1 < count:
+        k = max(range(len(ed) - 1), key=lambda i: ed[i + 1] - ed[i])
+        ed.insert(k + 1, 0.5 * (ed[k] + ed[k + 1]))
+    return np.array(ed)

@@ -28,12 +28,14 @@ are closed forms (``cut_from``).
 from __future__ import annotations
 
 import math
+from functools import cache
 
 import numpy as np
 
 from ..errors import ConvergenceError
 from ..materials import Material
 from ..numerics import errormodel as em
+from ..numerics.lawroots import law_roots
 from ..numerics.pencil import (
     LAW_ORDERS,
     LAW_TOP,
@@ -47,7 +49,7 @@ from ..numerics.pencil import (
     two_orders,
 )
 from ..numerics.roots import wkb_cuts
-from ..numerics.sem import DIRICHLET, NATURAL, Form, FormStack, Mesh, element_nodes, graded_into
+from ..numerics.sem import DIRICHLET, NATURAL, Form, FormStack, Mesh, element_nodes, graded_into, subdivided
 from ..numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1, mp_root
 from .base import (
     LAW_NODE_START,
@@ -59,8 +61,10 @@ from .base import (
     continued,
     eigen_route,
     law_forms,
+    law_guess,
     law_source,
-    started,
+    one_by_one,
+    structures,
 )
 
 CUT_DECAY = 40.0
@@ -97,6 +101,12 @@ MPMATH_MAX = 1e4
 """size/A beyond which the mpmath closed forms are not tried: their series stop
 converging at 30 digits near there (measured: shear-gravity at 1e4 took 68 s,
 both fail from 1e4 to 3e4) -- the route says so at once instead."""
+
+
+@cache
+def _wall_slope(cfg: SemiInfinite) -> float:
+    """The slope of 1 - f at the wall (as (1 - f(u))/u at u = 1e-3) that the law's wall layer is measured by."""
+    return float(cfg.field_u(np.array([1e-3]))[1][0]) / 1e-3
 
 
 def _edges(d: np.ndarray, U: np.ndarray) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
@@ -194,7 +204,7 @@ class SemiInfinite(Configuration):
     def _cut_edges(self, size: float, material: Material, U: float) -> np.ndarray:
         """:meth:`edges` with every element at most U / GROWTH_ELEMENTS long (the phase
         rows and the any-law route, whose modes reach further out than the threshold's)."""
-        return Mesh(self.edges(size, material, U), 1).subdivided(U / GROWTH_ELEMENTS).edges
+        return subdivided(self.edges(size, material, U), U / GROWTH_ELEMENTS)
 
     def spectral(self, size: float, material: Material, walls: Walls, rtol: float) -> Solve:
         left = NATURAL if walls.bc == "neumann" else DIRICHLET
@@ -361,8 +371,7 @@ class SemiInfinite(Configuration):
         top = material.law.mu_max - material.mu_s
         if not math.isfinite(top):
             return math.inf
-        f, c = self.field_u(np.array([1e-3]))
-        return (top - e) / ((material.mu_s + e) * float(c[0]) / 1e-3)
+        return (top - e) / ((material.mu_s + e) * _wall_slope(self))
 
     def spectral_law(self, size: float, material: Material, walls: Walls, rtol: float,
                      start: float | None = None) -> Solve:
@@ -389,12 +398,11 @@ class SemiInfinite(Configuration):
         def layer(e: float) -> float:
             return self._law_layer(size, material, e)
 
-        linear = self.asymptotic(size, material, walls)
         if start is not None and 0.0 < start < top:
             e = start
             made_for = e + min(CUT_AHEAD * e, 0.1 * (top - e))
         else:
-            e = min(law.excess_for_source(linear), 0.5 * top) if math.isfinite(top) else linear
+            e = law_guess(self, size, material, walls)
             made_for = e
         U = 1.05 * cut(made_for)
         root = None
@@ -403,7 +411,8 @@ class SemiInfinite(Configuration):
                 edges = self._cut_edges(size, material, U)
                 graded_for = layer(e)
                 mesh = Mesh(graded_into(edges, 0.5 * graded_for), LAW_ORDERS[0])
-                e, root = coarse_root(make, mesh, e, top, LAW_TOP, root, continued=start is not None and root is None)
+                e, root = coarse_root(make, mesh, e, top, LAW_TOP, root, continued=start is not None and root is None,
+                                      var=law)
                 # the cut grows with e, so the one made for more holds; the layer thins,
                 # but up to made_for it stays at least 0.9 of the one graded for (CUT_AHEAD)
                 if e <= made_for:
@@ -420,6 +429,65 @@ class SemiInfinite(Configuration):
             raise ConvergenceError(f"{self.name} at {self.size_symbol}/d={size:g}: {exc}; left to the generic "
                                    "solver") from None
         return Solve(r.value, r.error, "spectral", r.unknowns)
+
+    def _law_cuts_rows(self, sizes: np.ndarray, material: Material, e: np.ndarray, points: int = 513
+                       ) -> np.ndarray:
+        """:meth:`_law_cuts` of the marginal mode (lambda = 0) for many (size, e) at
+        once, each row on its own scale: the trapezoid rule in s = u / h, h 1.5 x the
+        linear law's cut at that e (where the one-size cut starts).  On 513 points
+        (2049 cost 11x as much for 49 rows): the cut is the first point past the
+        target, so a coarser rule gives a longer one, never a shorter (measured: at
+        most 0.22 % longer than on 2049, glass beads, sizes 1..1e5)."""
+        h = 1.5 * np.asarray(self.cut_from(sizes, material, material.mu_s, material.mu_s + e), float)
+
+        def kappa(x):
+            u = h[:, None] * x[None, :]
+            f, c = self.field_u(u)
+            w = self.growth_weight(u, sizes[:, None], material)
+            p = np.broadcast_to(np.asarray(self.coefficients(u, sizes[:, None], material)[0], float), u.shape)
+            S = law_source(material, f, c, e[:, None])[0]
+            return h[:, None] * np.sqrt(np.maximum(-w * S / p, 0.0))
+
+        return h * wkb_cuts(kappa, CUT_DECAY, 1.0, points)
+
+    def spectral_law_started(self, sizes: np.ndarray, starts: np.ndarray, material: Material, walls: Walls
+                             ) -> list[Solve | None]:
+        """``spectral_law`` at many sizes from starts near their roots (Route.refine:
+        an interpolant of a locus's solved nodes): each size cut and graded for its
+        start as there, the sizes whose meshes share a structure solved at once
+        (numerics.lawroots.law_roots: the same Newton steps, tests and estimate); a
+        size it leaves, or whose root is beyond what its cut was made for, is solved
+        by ``spectral_law`` from its start.  None where that fails."""
+        sizes, starts = np.asarray(sizes, float), np.asarray(starts, float)
+        top = material.law.mu_max - material.mu_s
+        out: list[Solve | None] = [None] * sizes.size
+        live = np.nonzero((starts > 0) & (starts < top))[0]
+        if live.size:
+            e0 = starts[live]
+            made_for = e0 + np.minimum(CUT_AHEAD * e0, 0.1 * (top - e0))
+            U = 1.05 * self._law_cuts_rows(sizes[live], material, made_for)
+            edges = [graded_into(self._cut_edges(float(sizes[j]), material, float(u)),
+                                 0.5 * self._law_layer(float(sizes[j]), material, float(e)))
+                     for j, u, e in zip(live.tolist(), U.tolist(), e0.tolist(), strict=True)]
+            left = NATURAL if walls.bc == "neumann" else DIRICHLET
+            for rows, stacked in structures(edges):
+                idx = live[rows]
+                sz = sizes[idx][:, None, None]
+
+                def parts(x, sz=sz):
+                    return (self.coefficients(x, sz, material)[0], self.growth_weight(x, sz, material),
+                            *self.field_u(x))
+
+                try:
+                    got = law_roots(stacked, parts,
+                                    lambda f, c, e: law_source(material, f, c, e), left, DIRICHLET, starts[idx], top,
+                                    truncation=math.exp(-2 * CUT_DECAY), var=material.law)
+                except ConvergenceError:
+                    continue
+                fits = np.isfinite(got.value) & (got.coarse <= made_for[rows])
+                for k in np.nonzero(fits)[0].tolist():
+                    out[int(idx[k])] = Solve(float(got.value[k]), float(got.error[k]), "spectral", got.unknowns)
+        return one_by_one(out, sizes, starts, lambda s, e0: self.spectral_law(s, material, walls, 0.0, start=e0))
 
     def spectral_many(self, sizes: np.ndarray, material: Material, walls: Walls) -> list[Solve | None]:
         """``spectral`` at many sizes at once: each size on the mesh and at the degrees
@@ -493,9 +561,8 @@ class SemiInfinite(Configuration):
         if walls.outer is not None:
             return (eigen_route(self),)
         if not material.law.affine:
-            return (Route("spectral", self.spectral_law, continued(self.spectral_law), started(self.spectral_law),
-                          interpolate=True,
-                          node_start=LAW_NODE_START),
+            return (Route("spectral", self.spectral_law, continued(self, self.spectral_law), self.spectral_law_started,
+                          interpolate=True, node_start=LAW_NODE_START, nested=True),
                     eigen_route(self))
         return (Route("spectral", self.spectral, self.spectral_many, interpolate=True, node_start=self.node_start),
                 Route("mpmath", self.mpmath), eigen_route(self))

@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -256,6 +257,15 @@ def _sweep(members: Members, ts: np.ndarray, maxit: int = 40, power: float | Non
 
 LAW_ORDERS = (20, 28)
 """Degrees of the any-law threshold routes (coarse Newton, fine correction)."""
+LAW_STACK_ORDERS = (14, 18)
+"""Degrees of the any-law route at many sizes at once (numerics.lawroots, a locus's
+nodes): over 216 glass-bead thresholds (annular, shear-gravity, chute; both walls;
+A = 0.05, 0.48, 5; sizes 0.5..2e4 A) the estimates are at most 2.3e-12 relative
+(median 2.8e-14; LAW_ORDERS: 9.4e-14 and 3.6e-14) and the roots agree with
+LAW_ORDERS' within 0.014 of the two estimates; a locus's nodes need 1e-11 at the
+default tolerance.  A size whose estimate misses its tolerance is solved again by the
+one-size route (LAW_ORDERS).  The factorisations cost about a third as much as at
+LAW_ORDERS, which is most of a stacked solve."""
 LAW_TOP = 1e-6
 """The any-law routes leave thresholds within this fraction of (mu_max - mu_s) below
 mu_max, and walls with no threshold below mu_max, to the generic solver."""
@@ -356,14 +366,37 @@ below this fraction of the root and below the square root of it times the step
 before (quadratic convergence: the next step would be ~1e-16 of the root)."""
 
 
+class Variable(Protocol):
+    """What Newton's method steps in: t = source_excess(e), increasing, with its
+    derivative and inverse (a law's source at the wall: sigma is close to linear in
+    it, where it is far from linear in e near a pole of the law)."""
+
+    def source_excess(self, e, gap=None): ...
+
+    def dsource_excess(self, e, gap=None): ...
+
+    def excess_for_source(self, E): ...
+
+
+def newton_update(var: Variable | None, e, step):
+    """The Newton update of e for the step ``step`` in e, taken in ``var`` (t + step
+    dt/de, mapped back) where one is given: the same to first order, and it stays
+    below a pole of the law."""
+    if var is None:
+        return e + step
+    t = var.source_excess(e) + step * var.dsource_excess(e)
+    return np.where(t > 0, var.excess_for_source(np.maximum(t, 0.0)), e + step)  # t <= 0: the bracket's
+
+
 def coarse_root(make: MakeAt, mesh: Mesh, e: float, top: float, top_margin: float,
-                root: Eigen | None = None, continued: bool = False) -> tuple[float, Eigen]:
+                root: Eigen | None = None, continued: bool = False, var: Variable | None = None
+                ) -> tuple[float, Eigen]:
     """Newton's method for sigma(e) = 0 on ``mesh`` (sigma decreasing in e), kept in
-    its bracket [0, top); ConvergenceError when it heads within ``top_margin`` of
-    ``top`` (no root there, or one this mesh cannot resolve) or does not settle.
-    Returns (root, the eigenpair at it or at the last iterate, within COARSE_SETTLED
-    of it).  ``continued``: e was extrapolated from the roots of neighbouring sizes (so
-    sigma(e) is near 0, START_NEAR_ZERO)."""
+    its bracket [0, top), stepping in ``var`` (:func:`newton_update`); ConvergenceError
+    when it heads within ``top_margin`` of ``top`` (no root there, or one this mesh
+    cannot resolve) or does not settle.  Returns (root, the eigenpair at it or at the
+    last iterate, within COARSE_SETTLED of it).  ``continued``: e was extrapolated
+    from the roots of neighbouring sizes (so sigma(e) is near 0, START_NEAR_ZERO)."""
     lo, hi = 0.0, top
     near = None
     last = math.inf
@@ -379,7 +412,7 @@ def coarse_root(make: MakeAt, mesh: Mesh, e: float, top: float, top_margin: floa
         near = eig
         if abs(step) <= 4 * em.EPS * e:
             return e, eig
-        new = e + step
+        new = float(newton_update(var, e, step))
         if abs(step) <= COARSE_SETTLED * e and abs(step) <= COARSE_SETTLED ** 0.5 * last and lo < new < hi:
             return new, eig  # converging quadratically: the step after this one is ~1e-16 e
         last = abs(step)

@@ -27,6 +27,7 @@ annular pencil, against ~1e-15 for the quotient).
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 from functools import cache, lru_cache
@@ -326,17 +327,6 @@ class Mesh:
         object.__setattr__(m, "_half", self._half)  # type: ignore[attr-defined]
         return m
 
-    def subdivided(self, longest: float) -> Mesh:
-        """Every element longer than ``longest`` cut into equal parts."""
-        a, b = self.edges[:-1], self.edges[1:]
-        k = np.maximum(np.ceil((b - a) / longest - 1e-9), 1.0).astype(int)
-        el = np.repeat(np.arange(a.size), k)  # the element each new edge ends a part of
-        last = np.cumsum(k) - 1
-        i = np.arange(el.size) - (last - k)[el]  # 1..k within the element
-        x = i * ((b - a) / k)[el] + a[el]  # as np.linspace(a, b, k + 1)[1:], element by element
-        x[last] = b
-        return Mesh(np.concatenate([self.edges[:1], x]), self.order)
-
     def split(self, which) -> Mesh:
         """Bisect the elements whose indices are in ``which``."""
         which = np.asarray(sorted(set(int(i) for i in which)), int)
@@ -344,6 +334,19 @@ class Mesh:
             return self
         mids = 0.5 * (self.edges[which] + self.edges[which + 1])
         return Mesh(np.sort(np.concatenate([self.edges, mids])), self.order)
+
+
+def subdivided(edges, longest: float) -> np.ndarray:
+    """``edges`` with every element longer than ``longest`` cut into equal parts (a few
+    elements: plain floats, ~5x faster than array operations at this size)."""
+    ed = [float(x) for x in edges]
+    out = ed[:1]
+    for a, b in zip(ed[:-1], ed[1:], strict=False):
+        k = max(math.ceil((b - a) / longest - 1e-9), 1)
+        h = (b - a) / k
+        out.extend(i * h + a for i in range(1, k))
+        out.append(b)
+    return np.array(out)
 
 
 def interpolant_at(edges: np.ndarray, order: int, g: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -378,7 +381,8 @@ def graded_into(edges: np.ndarray, width: float, ratio: float = 4.0) -> np.ndarr
         return edges
     first = edges[1] - edges[0]
     k = int(math.ceil(math.log(first / width) / math.log(ratio)))
-    return np.union1d(edges, edges[0] + first * ratio ** -np.arange(1.0, k + 1))
+    added = [x for x in (edges[0] + first * ratio ** -j for j in range(k, 0, -1)) if x > edges[0]]
+    return np.concatenate([edges[:1], added, edges[1:]])
 
 
 @dataclass(frozen=True)
@@ -687,19 +691,35 @@ class FormStack:
         # at once: (w p / h) at the nodes times the products D_ki D_kj, scattered to the
         # members' banded storage of the free nodes (flat)
         W_sub, W_diag = _block_band(N)
-        c = (R.w * self.p / h[:, :, None]).reshape(S * E, N + 1)
         start, stop = (1 if left.dirichlet else 0), n - (1 if right.dirichlet else 0)
         self.free = np.arange(start, stop)
         take, put = _free_band_gather(E, N, start, stop)
         self._ab = np.zeros((S, (N + 1) * (stop - start)))  # flat, the main diagonal (the first row) 0
-        self._ab[:, put] = (c @ W_sub).reshape(S, -1)[:, take]
+        if np.ndim(p) == 0:  # a constant p: the unit block's entries scaled by p / h (no product per element)
+            ph = (float(p) / h).reshape(S * E, 1)
+            self._ab[:, put] = (ph * (R.w @ W_sub)[None, :]).reshape(S, -1)[:, take]
+            kin = ph * (R.w @ W_diag)[None, :]
+        else:
+            c = (R.w * self.p / h[:, :, None]).reshape(S * E, N + 1)
+            self._ab[:, put] = (c @ W_sub).reshape(S, -1)[:, take]
+            kin = c @ W_diag
         wqq = self.wq * self.q
         self.qd, self.qabs, self.rd = _assembled(np.stack((wqq, np.abs(wqq), self.wq * self.r)), N)
         self.bd = np.zeros(n)
         self.bd[0] += left.robin
         self.bd[-1] += right.robin
-        self._diag = (_assembled((c @ W_diag).reshape(shape), N) + self.qd + self.bd)[:, start:stop]
+        self._kin = _assembled(kin.reshape(shape), N)
+        self._diag = (self._kin + self.qd + self.bd)[:, start:stop]
         self.mass = self.rd[:, start:stop]
+
+    def with_potential(self, q) -> FormStack:
+        """The stack with the potential ``q`` instead (stiffness, weight and meshes shared)."""
+        new = copy.copy(self)
+        new.q = _on_nodes("q", q, self.p.shape)
+        wqq = self.wq * new.q
+        new.qd, new.qabs = _assembled(np.stack((wqq, np.abs(wqq))), self.order)
+        new._diag = (self._kin + new.qd + self.bd)[:, self.free]
+        return new
 
     @property
     def unknowns(self) -> int:
@@ -1139,10 +1159,10 @@ POLISH_GAP = 1e-6
 polishing step starts POLISH_GAP (relative) below the value (:func:`polished`)."""
 
 
-def polish_gap(value: float, scale: float) -> float:
+def polish_gap(value, scale):
     """How far below an eigenvalue a polishing step is shifted: POLISH_GAP of it, or
-    1e-9 of the quotient's terms when it is near 0."""
-    return max(POLISH_GAP * abs(value), 1e-9 * scale)
+    1e-9 of the quotient's terms when it is near 0 (arrays: each)."""
+    return np.maximum(POLISH_GAP * np.abs(value), 1e-9 * scale)
 
 
 def polished(form: Form, eig: Eigen) -> Eigen | None:
