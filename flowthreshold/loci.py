@@ -223,12 +223,15 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
             n = counts.pop(0)
             ts = chebfit.nodes(n, a, b)
             # the checks between the nodes (midpoints of CHECKS gaps): solved with them by
-            # a vectorised route; by a Newton route (refine) only once the estimate
-            # meets the tolerance, from the interpolant under test (the start only speeds
-            # each solve, which is bracketed and estimated on its own)
+            # a vectorised route, and by a Newton route (refine) where the last count's
+            # coefficients forecast that this one suffices (from its interpolant, at
+            # once with the nodes); otherwise only once the estimate meets the
+            # tolerance, from the interpolant under test (the start only speeds each
+            # solve, which is bracketed and estimated on its own)
             mids = 0.5 * (ts[1:] + ts[:-1])
             pick = mids[np.linspace(0, mids.size - 1, CHECKS).round().astype(int)]
-            sv = nodes(ts if refine is not None else np.concatenate([ts, pick]), guide)[:n]
+            ahead = refine is None or (guide is not None and chebfit.needed(guide, 0.5 * tol / em.SAFETY) <= n)
+            sv = nodes(np.concatenate([ts, pick]) if ahead else ts, guide)[:n]
             e = np.array([v.excess for v in sv])
             if not np.all(e > 0):
                 return None

@@ -177,8 +177,10 @@ class JopLaw(Law):
         # S and dS/dmu beyond mu_2 (gap <= 0) are infinite: the law is not defined there
         e = np.asarray(e, float)
         gap = self.dmu - e if gap is None else np.asarray(gap, float)
+        inside = gap > 0
+        if inside.all():  # the usual case, without the masking's cost
+            return self.dmu * e / gap, (self.dmu / gap) ** 2
         with np.errstate(divide="ignore", invalid="ignore"):
-            inside = gap > 0
             return np.where(inside, self.dmu * e / gap, np.inf), np.where(inside, (self.dmu / gap) ** 2, np.inf)
 
     def dsource_excess(self, e, gap=None):

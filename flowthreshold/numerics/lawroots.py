@@ -3,7 +3,8 @@ at once: the members of one mesh structure stacked (:class:`~.sem.FormStack`),
 Newton's method run for all of them in step (:func:`law_roots`).
 
 It is :func:`~.pencil.coarse_root` followed by :func:`~.pencil.marginal_root`, the
-same steps, tests and error model member by member, with the numpy work of a step
+same steps, tests and error model member by member (at the degrees
+LAW_STACK_ORDERS, which meet a locus's node tolerance), with the numpy work of a step
 (potentials, quotients, slopes, Newton updates, tails, estimates) done once for the
 stack; only each member's banded Cholesky factor and solves are its own.  A member
 that would take a path these do not (a start whose factor does not exist, an
@@ -50,7 +51,6 @@ class _Degree:
     """The stack of one degree: parts on its nodes, and the form at excesses e."""
 
     def __init__(self, edges: np.ndarray, order: int, parts: Parts, source: Source, left: End, right: End):
-        self.order = order
         self.nodes = element_nodes(edges, order)
         p, w, f, c = parts(self.nodes)
         shape = self.nodes.shape

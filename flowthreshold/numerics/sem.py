@@ -371,7 +371,8 @@ def geometric_edges(first: float, last: float, ratio: float = 4.0) -> np.ndarray
     if not first < last:
         return np.array([0.0, last])
     k = int(math.ceil(math.log(last / first) / math.log(ratio)))
-    return np.concatenate([[0.0], np.geomspace(first, last, k + 1)])
+    step = (math.log(last) - math.log(first)) / k  # as np.geomspace, on plain floats (a few edges)
+    return np.array([0.0, first, *(math.exp(math.log(first) + i * step) for i in range(1, k)), last])
 
 
 def graded_into(edges: np.ndarray, width: float, ratio: float = 4.0) -> np.ndarray:
