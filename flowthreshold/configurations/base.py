@@ -458,6 +458,42 @@ def continued(cfg: Configuration, solve: Callable[..., Solve]) -> Callable[[np.n
     return many
 
 
+def stacked_roots(sizes: np.ndarray, starts: np.ndarray, live: np.ndarray, edges: Sequence[np.ndarray],
+                  material: Material, parts: Callable[[np.ndarray], Callable], left: End, right: End,
+                  fits: Callable[[np.ndarray, np.ndarray], np.ndarray], alone: Callable[[float, float], Solve],
+                  truncation: float = 0.0) -> list:
+    """An any-law route's ``refine``, once each size ``live[k]`` has its mesh
+    ``edges[k]`` (made for its start): the meshes' stacks (:func:`structures`) solved
+    at once (numerics.lawroots.law_roots; ``parts(sizes)`` the members' coefficients
+    for sizes (S, 1, 1)); a root kept where ``fits(k, coarse root)`` says its mesh was
+    made for it, every other size solved by ``alone(size, start)`` (:func:`one_by_one`).
+    A Solve per size, None where that fails."""
+    from ..numerics.lawroots import law_roots
+
+    top = material.law.mu_max - material.mu_s
+    out: list = [None] * sizes.size
+    for rows, meshes in structures(edges):
+        idx = live[rows]
+        try:
+            got = law_roots(meshes, parts(sizes[idx][:, None, None]), lambda f, c, e: law_source(material, f, c, e),
+                            left, right, starts[idx], top, truncation=truncation, var=material.law)
+        except ConvergenceError:
+            continue
+        ok = np.isfinite(got.value) & fits(rows, got.coarse)
+        for k in np.nonzero(ok)[0].tolist():
+            out[int(idx[k])] = Solve(float(got.value[k]), float(got.error[k]), "spectral", got.unknowns)
+    return one_by_one(out, sizes, starts, alone)
+
+
+def law_route(cfg: Configuration, solve: Callable[..., Solve], refine: Callable[..., list]) -> Route:
+    """The any-law route of a configuration: ``solve(size, material, walls, rtol,
+    start=None)`` one size at a time, its locus nodes nested (LAW_NODE_START), the
+    first count :func:`continued` and the later ones by ``refine`` from the
+    interpolant."""
+    return Route("spectral", solve, continued(cfg, solve), refine, interpolate=True, node_start=LAW_NODE_START,
+                 nested=True)
+
+
 def one_by_one(out: list, sizes: np.ndarray, starts: np.ndarray, solve: Callable[[float, float], Solve]) -> list:
     """``out`` with each None solved alone from its start, ``solve(size, e0)``; None
     where that fails (ConvergenceError)."""

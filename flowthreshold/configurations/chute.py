@@ -34,23 +34,19 @@ from ..errors import ConvergenceError
 from ..materials import Material
 from ..numerics import errormodel as em
 from ..numerics import roots
-from ..numerics.lawroots import law_roots
 from ..numerics.pencil import LAW_ORDERS, LAW_TOP, coarse_root, family_row_within, law_row, marginal_root
 from ..numerics.sem import DIRICHLET, NATURAL, Form, Mesh, geometric_edges, graded_into, subdivided
 from ..numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1, airy_prime_ratio, mp_root, scipy_airy
 from .base import (
-    LAW_NODE_START,
     Configuration,
     Route,
     Solve,
     Walls,
-    continued,
     eigen_route,
     law_forms,
     law_guess,
-    law_source,
-    one_by_one,
-    structures,
+    law_route,
+    stacked_roots,
 )
 
 _RATIO = 1.3
@@ -458,34 +454,22 @@ class Chute(Configuration):
         tests and estimate); a width it leaves, or whose root needs a finer wall
         grading, by ``spectral_law`` from its start.  None where that fails."""
         sizes, starts = np.asarray(sizes, float), np.asarray(starts, float)
-        law, mu_s = material.law, material.mu_s
-        top = law.mu_max - mu_s
-        out: list[Solve | None] = [None] * sizes.size
-        live = np.nonzero((starts > 0) & (starts < top))[0]
-        if live.size:
-            graded_for = np.array([self._law_layer(float(sizes[j]), material, float(starts[j])) for j in live])
-            edges = [graded_into(self._edges(float(sizes[j]), material, mu_s + float(starts[j])), 0.5 * g)
-                     for j, g in zip(live.tolist(), graded_for.tolist(), strict=True)]
-            A2 = material.A ** 2
-            for rows, stacked in structures(edges):
-                idx = live[rows]
-                sz = sizes[idx][:, None, None]
+        mu_s = material.mu_s
+        live = np.nonzero((starts > 0) & (starts < material.law.mu_max - mu_s))[0]
+        graded_for = np.array([self._law_layer(float(sizes[j]), material, float(starts[j])) for j in live])
+        edges = [graded_into(self._edges(float(sizes[j]), material, mu_s + float(starts[j])), 0.5 * g)
+                 for j, g in zip(live.tolist(), graded_for.tolist(), strict=True)]
 
-                def parts(y, sz=sz):
-                    return A2, 1.0, self.shape(y, sz), self.deficit(y, sz)
+        def parts(sz):
+            return lambda y: (material.A ** 2, 1.0, self.shape(y, sz), self.deficit(y, sz))
 
-                try:
-                    got = law_roots(stacked, parts, lambda f, c, e: law_source(material, f, c, e),
-                                    NATURAL if walls.bc == "neumann" else DIRICHLET, NATURAL, starts[idx], top,
-                                    var=law)
-                except ConvergenceError:
-                    continue
-                layer = np.array([self._law_layer(float(sizes[j]), material, float(r)) if math.isfinite(r) else 0.0
-                                  for j, r in zip(idx.tolist(), got.coarse.tolist(), strict=True)])
-                fits = np.isfinite(got.value) & (layer >= 0.5 * graded_for[rows])
-                for k in np.nonzero(fits)[0].tolist():
-                    out[int(idx[k])] = Solve(float(got.value[k]), float(got.error[k]), "spectral", got.unknowns)
-        return one_by_one(out, sizes, starts, lambda s, e0: self.spectral_law(s, material, walls, 0.0, start=e0))
+        def fits(rows, root):  # the wall's grading, as spectral_law's
+            layer = [self._law_layer(float(sizes[live[k]]), material, float(r)) if math.isfinite(r) else 0.0
+                     for k, r in zip(rows.tolist(), root.tolist(), strict=True)]
+            return np.array(layer) >= 0.5 * graded_for[rows]
+
+        return stacked_roots(sizes, starts, live, edges, material, parts, NATURAL if walls.bc == "neumann" else
+                             DIRICHLET, NATURAL, fits, lambda s, e0: self.spectral_law(s, material, walls, 0.0, start=e0))
 
     def charfun(self, size: float, material: Material, walls: Walls):
         """Eq. (3.19) as an mpmath function of the excess, at the current precision."""
@@ -517,8 +501,7 @@ class Chute(Configuration):
 
     def routes(self, material: Material, walls: Walls) -> tuple[Route, ...]:
         if not material.law.affine:
-            return (Route("spectral", self.spectral_law, continued(self, self.spectral_law), self.spectral_law_started,
-                          interpolate=True, node_start=LAW_NODE_START, nested=True),
+            return (law_route(self, self.spectral_law, self.spectral_law_started),
                     eigen_route(self))
         # closed_many costs 4.6 ms at 200 widths and 10.5 ms at 1000 (129 nodes over 1..1e5: 9.2 ms)
         return (Route("closed", self.closed, self.closed_many, interpolate=True, interpolate_from=1000),

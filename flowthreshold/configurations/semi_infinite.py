@@ -35,7 +35,6 @@ import numpy as np
 from ..errors import ConvergenceError
 from ..materials import Material
 from ..numerics import errormodel as em
-from ..numerics.lawroots import law_roots
 from ..numerics.pencil import (
     LAW_ORDERS,
     LAW_TOP,
@@ -52,19 +51,17 @@ from ..numerics.roots import wkb_cuts
 from ..numerics.sem import DIRICHLET, NATURAL, Form, FormStack, Mesh, element_nodes, graded_into, subdivided
 from ..numerics.special import AIRY_AI_ZERO1, AIRY_AIP_ZERO1, mp_root
 from .base import (
-    LAW_NODE_START,
     Configuration,
     Outer,
     Route,
     Solve,
     Walls,
-    continued,
     eigen_route,
     law_forms,
     law_guess,
+    law_route,
     law_source,
-    one_by_one,
-    structures,
+    stacked_roots,
 )
 
 CUT_DECAY = 40.0
@@ -460,34 +457,22 @@ class SemiInfinite(Configuration):
         by ``spectral_law`` from its start.  None where that fails."""
         sizes, starts = np.asarray(sizes, float), np.asarray(starts, float)
         top = material.law.mu_max - material.mu_s
-        out: list[Solve | None] = [None] * sizes.size
         live = np.nonzero((starts > 0) & (starts < top))[0]
-        if live.size:
-            e0 = starts[live]
-            made_for = e0 + np.minimum(CUT_AHEAD * e0, 0.1 * (top - e0))
-            U = 1.05 * self._law_cuts_rows(sizes[live], material, made_for)
-            edges = [graded_into(self._cut_edges(float(sizes[j]), material, float(u)),
-                                 0.5 * self._law_layer(float(sizes[j]), material, float(e)))
-                     for j, u, e in zip(live.tolist(), U.tolist(), e0.tolist(), strict=True)]
-            left = NATURAL if walls.bc == "neumann" else DIRICHLET
-            for rows, stacked in structures(edges):
-                idx = live[rows]
-                sz = sizes[idx][:, None, None]
+        e0 = starts[live]
+        made_for = e0 + np.minimum(CUT_AHEAD * e0, 0.1 * (top - e0))
+        U = 1.05 * self._law_cuts_rows(sizes[live], material, made_for) if live.size else e0
+        edges = [graded_into(self._cut_edges(float(sizes[j]), material, float(u)),
+                             0.5 * self._law_layer(float(sizes[j]), material, float(e)))
+                 for j, u, e in zip(live.tolist(), U.tolist(), e0.tolist(), strict=True)]
 
-                def parts(x, sz=sz):
-                    return (self.coefficients(x, sz, material)[0], self.growth_weight(x, sz, material),
-                            *self.field_u(x))
+        def parts(sz):
+            return lambda x: (self.coefficients(x, sz, material)[0], self.growth_weight(x, sz, material),
+                              *self.field_u(x))
 
-                try:
-                    got = law_roots(stacked, parts,
-                                    lambda f, c, e: law_source(material, f, c, e), left, DIRICHLET, starts[idx], top,
-                                    truncation=math.exp(-2 * CUT_DECAY), var=material.law)
-                except ConvergenceError:
-                    continue
-                fits = np.isfinite(got.value) & (got.coarse <= made_for[rows])
-                for k in np.nonzero(fits)[0].tolist():
-                    out[int(idx[k])] = Solve(float(got.value[k]), float(got.error[k]), "spectral", got.unknowns)
-        return one_by_one(out, sizes, starts, lambda s, e0: self.spectral_law(s, material, walls, 0.0, start=e0))
+        return stacked_roots(sizes, starts, live, edges, material, parts, NATURAL if walls.bc == "neumann" else
+                             DIRICHLET, DIRICHLET, lambda rows, root: root <= made_for[rows],
+                             lambda s, start: self.spectral_law(s, material, walls, 0.0, start=start),
+                             truncation=math.exp(-2 * CUT_DECAY))
 
     def spectral_many(self, sizes: np.ndarray, material: Material, walls: Walls) -> list[Solve | None]:
         """``spectral`` at many sizes at once: each size on the mesh and at the degrees
@@ -561,8 +546,7 @@ class SemiInfinite(Configuration):
         if walls.outer is not None:
             return (eigen_route(self),)
         if not material.law.affine:
-            return (Route("spectral", self.spectral_law, continued(self, self.spectral_law), self.spectral_law_started,
-                          interpolate=True, node_start=LAW_NODE_START, nested=True),
+            return (law_route(self, self.spectral_law, self.spectral_law_started),
                     eigen_route(self))
         return (Route("spectral", self.spectral, self.spectral_many, interpolate=True, node_start=self.node_start),
                 Route("mpmath", self.mpmath), eigen_route(self))
