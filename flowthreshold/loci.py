@@ -210,7 +210,8 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
         return [node(float(t)) for t in ts]
 
     def worth(n: int) -> bool:  # the nodes and checks cost less than the points themselves
-        return n + CHECKS <= grid.size // 2
+        # (a nested route's later nodes are solved at once, at a third of a point's cost or less)
+        return n + CHECKS <= (grid.size if routes[0].nested else grid.size // 2)
 
     first = next(n for width, n in routes[0].node_start if b - a <= width)
     if routes[0].nested:  # n -> 2n - 1, every count's nodes among the next's

@@ -141,3 +141,18 @@ def test_continued_starts_solve_a_locus_first_nodes(config):
     for s, g in zip(sizes, got, strict=True):
         ref = cfg.spectral_law(float(s), mat, walls, 0.0)
         assert g is not None and abs(g.excess - ref.excess) <= g.error + ref.error
+
+
+@pytest.mark.parametrize("config, nodes", [("annular", 65), ("chute", 129)])
+def test_a_wide_jop_locus_is_interpolated(config, nodes):
+    """Glass beads over sizes 1..1e5 (200 points): the nested counts from 9 (9, 17, 33,
+    65, 129: the chain from 7 would stop at 49, 97 being more than a 200-point locus
+    pays for), up to as many nodes as points (less the checks); between the nodes
+    within a third of the estimates (plus the reference's) of the one-size route."""
+    cfg = ft.configurations.get(config)
+    L = ft.locus(config, np.geomspace(1.0, 1e5, 200), ft.GLASS_BEADS)
+    assert L.route == f"chebyshev interpolation in log(size), {nodes} nodes"
+    for k in (3, 50, 101, 150, 197):
+        ref = cfg.spectral_law(float(L.sizes[k]), ft.GLASS_BEADS, cfg.walls(), 0.0)
+        assert abs(L.excess[k] - ref.excess) <= L.error_estimates[k] / 3 + ref.error
+        assert L.error_estimates[k] <= 1e-10 * L.excess[k]

@@ -76,7 +76,10 @@ class Route:
     for each size (the interpolant of the nodes already solved, when an interpolated
     locus adds nodes).  ``nested``: the node counts double (n -> 2n - 1, whose points
     hold n's), each count's interpolant starting the next count's solves by
-    ``refine``, instead of the count the coefficients' decay forecasts (loci.NODES)."""
+    ``refine``, instead of the count the coefficients' decay forecasts (loci.NODES).
+    The default ``node_start``, the linear law's: 25 nodes met 1e-12 on 40 random
+    loci of annular shear and shear with gravity over every range up to e^7.1 and
+    missed on some from e^7.5."""
 
     method: str
     solve: Callable[[float, Material, Walls, float], Solve]
@@ -88,17 +91,17 @@ class Route:
     nested: bool = False
 
 
-LAW_NODE_START = ((math.inf, 7),)
+LAW_NODE_START = ((6.0, 7), (math.inf, 9))
 """Route.node_start of the any-law routes, which are nested (Route.nested): 7 nodes
 solved one by one (continued from size to size), then 13, 25, 49, ... each from the
-interpolant of the count before, solved at once (numerics.lawroots).  The
+interpolant of the count before, solved at once (numerics.lawroots); over more than
+a factor e^6 in size 9, 17, 33, 65, ... (a 200-point locus takes at most 96 nodes: a
+glass-bead annulus over 1..1e5 needs 65, the 7-chain would stop short at 49).  The
 interpolants' starts on the glass-bead loci over sizes 1..200 (annular shear, chute,
 shear with gravity): within 3e-3, 1.2e-2, 9e-5 of the roots from 7 nodes, 3e-5,
 6e-4, 2e-7 from 13, 6e-9, 9e-7, 1e-13 from 25; the default 1e-10 takes 49 nodes for
 the first two (coefficient tails at 25 / 49: 1.3e-8 / 7e-16 and 2.8e-6 / 5e-12) and
-25 for the third (5e-12).  The linear law's default: 25 nodes met 1e-12 on 40
-random loci of annular shear and shear with gravity over every range up to e^7.1
-and missed on some from e^7.5."""
+25 for the third (5e-12)."""
 
 
 @dataclass(frozen=True)
