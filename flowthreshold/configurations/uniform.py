@@ -57,7 +57,7 @@ class UniformLayer(Configuration):
     def closed_many(self, sizes: np.ndarray, material: Material, walls: Walls) -> list:
         k = self.wavenumber(walls)
         E = (k * material.A / np.asarray(sizes, float)) ** 2
-        e = np.array([material.law.excess_for_source(float(v)) for v in E])
+        e = np.atleast_1d(np.asarray(material.law.excess_for_source(E), float))  # elementwise, as one size
         err = em.SAFETY * em.FORMULA_ULPS * em.EPS * e
         return [Solve(float(a), float(b), "closed", None) for a, b in zip(e, err, strict=True)]
 

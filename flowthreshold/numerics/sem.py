@@ -122,6 +122,22 @@ def _free_band_gather(E: int, N: int, start: int, stop: int) -> tuple[np.ndarray
 
 
 @lru_cache(maxsize=64)
+def _unit_band(E: int, N: int, start: int, stop: int) -> np.ndarray:
+    """(E, (N + 1) (stop - start)): row e the sub-diagonal entries of element e's unit
+    stiffness block (p = 1 on [-1, 1]: D^T diag(w) D) placed in the flat lower banded
+    storage of the free nodes start:stop (:func:`_free_band_gather`): a stack's banded
+    stiffness of a constant p is then (p / h) @ this."""
+    W_sub, _ = _block_band(N)
+    take, put = _free_band_gather(E, N, start, stop)
+    K = (N + 1) * (N + 2) // 2 - (N + 1)  # the entries per block below the diagonal
+    vals = np.tile(rule(N).w @ W_sub, E)
+    out = np.zeros((E, (N + 1) * (stop - start)))
+    out[take // K, put] = vals[take]
+    out.setflags(write=False)
+    return out
+
+
+@lru_cache(maxsize=64)
 def _block_band(N: int) -> tuple[np.ndarray, np.ndarray]:
     """(W_sub, W_diag) of the degree-N LGL rule: row k the products D_ki D_kj of the
     element block's sub-diagonal entries (i + d, i) in :func:`_band_index` order, and
@@ -696,10 +712,10 @@ class FormStack:
         self.free = np.arange(start, stop)
         take, put = _free_band_gather(E, N, start, stop)
         self._ab = np.zeros((S, (N + 1) * (stop - start)))  # flat, the main diagonal (the first row) 0
-        if np.ndim(p) == 0:  # a constant p: the unit block's entries scaled by p / h (no product per element)
-            ph = (float(p) / h).reshape(S * E, 1)
-            self._ab[:, put] = (ph * (R.w @ W_sub)[None, :]).reshape(S, -1)[:, take]
-            kin = ph * (R.w @ W_diag)[None, :]
+        if np.ndim(p) == 0:  # a constant p: the unit block's entries scaled by p / h, one product
+            ph = float(p) / h
+            self._ab[:] = ph @ _unit_band(E, N, start, stop)
+            kin = ph.reshape(S * E, 1) * (R.w @ W_diag)[None, :]
         else:
             c = (R.w * self.p / h[:, :, None]).reshape(S * E, N + 1)
             self._ab[:, put] = (c @ W_sub).reshape(S, -1)[:, take]
