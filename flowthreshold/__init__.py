@@ -14,7 +14,7 @@ from __future__ import annotations
 from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
-__version__ = "0.10.2"
+__version__ = "0.11.0"
 
 _EXPORTS = {
     # thresholds of the configurations
