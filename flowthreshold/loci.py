@@ -189,16 +189,16 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
 
     many, refine = routes[0].many, routes[0].refine
 
-    def nodes(ts: np.ndarray, guide: np.ndarray | None = None) -> list:
+    def nodes(ts: np.ndarray, guide: np.ndarray | None = None, spread: float = 0.0) -> list:
         """The nodes not yet solved, at once by the first route's vectorised form
         where it has one (its values meeting node_tol are kept), the rest one by one;
         by its ``refine`` from the interpolant with coefficients ``guide`` where both
-        are given."""
+        are given (``spread``: that interpolant's estimated relative error)."""
         todo = [float(t) for t in ts if float(t) not in cache]
         got = []
         if refine is not None and guide is not None and todo:
             tt = np.array(todo)
-            got = refine(np.exp(tt), np.exp(chebfit.evaluate(guide, tt, a, b) + power * tt), material, walls)
+            got = refine(np.exp(tt), np.exp(chebfit.evaluate(guide, tt, a, b) + power * tt), material, walls, spread)
         elif many is not None and len(todo) > 1:
             got = many(np.exp(np.array(todo)), material, walls)
         for t, sv in zip(todo, got, strict=False):
@@ -218,7 +218,7 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
         counts = [m for m in ((first - 1) * 2 ** k + 1 for k in range(12)) if worth(m)]
     else:
         counts = [n for n in NODES if n >= first and worth(n)]
-    guide = None  # the coefficients of the last count that fell short: starts for the next
+    guide, spread = None, 0.0  # the coefficients of the last count that fell short (starts for the next), its estimate
     try:
         while counts:
             n = counts.pop(0)
@@ -232,7 +232,7 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
             mids = 0.5 * (ts[1:] + ts[:-1])
             pick = mids[np.linspace(0, mids.size - 1, CHECKS).round().astype(int)]
             ahead = refine is None or (guide is not None and chebfit.needed(guide, 0.5 * tol / em.SAFETY) <= n)
-            sv = nodes(np.concatenate([ts, pick]) if ahead else ts, guide)[:n]
+            sv = nodes(np.concatenate([ts, pick]) if ahead else ts, guide, spread)[:n]
             e = np.array([v.excess for v in sv])
             if not np.all(e > 0):
                 return None
@@ -240,19 +240,21 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
             node_rel = max(v.error / v.excess for v in sv)
             est = em.SAFETY * chebfit.tail(c) + chebfit.lebesgue(n) * node_rel + em.SAFETY * 8 * em.EPS
             if est > 0.5 * tol:
-                if not routes[0].nested:  # skip the counts that the coefficients' decay says fall short
-                    want = chebfit.needed(c, max(0.5 * tol - chebfit.lebesgue(4 * n) * node_rel, 0.05 * tol)
-                                          / em.SAFETY)
+                # skip the counts that the coefficients' decay says fall short
+                want = chebfit.needed(c, max(0.5 * tol - chebfit.lebesgue(4 * n) * node_rel, 0.05 * tol) / em.SAFETY)
+                if routes[0].nested:  # nested: every count's nodes are the next's, so only the starts differ
+                    counts = [m for m in counts if m >= want] or counts[-1:]
+                else:
                     counts = sorted((m for m in counts if m >= min(want, NODES[-1])),
                                     key=lambda m: (sum(float(t) not in cache for t in chebfit.nodes(m, a, b)), -m))
-                guide = c
+                guide, spread = c, est
                 continue
-            direct = nodes(pick, c)
+            direct = nodes(pick, c, est)
             interp = np.exp(chebfit.evaluate(c, pick, a, b) + power * pick)
             worst = max(0.0, max(abs(i - d.excess) / d.excess - d.error / d.excess
                                  for i, d in zip(interp, direct, strict=True)))
             if worst > est / 3:
-                guide = c
+                guide, spread = c, est
                 continue
             break
         else:

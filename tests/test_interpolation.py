@@ -124,11 +124,15 @@ def test_the_coefficient_forecast_of_a_geometric_decay():
 
 @pytest.mark.parametrize("config, nodes", [("annular", 49), ("chute", 49), ("shear-gravity", 25)])
 def test_a_jop_locus_takes_the_cheapest_node_count_that_suffices(config, nodes, monkeypatch):
-    """Glass-bead loci over 1..200 at the default 1e-10: the nested counts 7, 13, 25,
-    49 (each count's nodes among the next's), the annulus and the chute going on to 49,
+    """Glass-bead loci over 1..200 at the default 1e-10: nested counts from 7 (7, 13,
+    25, 49: each count's nodes among the next's; those the last count's coefficients
+    forecast to fall short skipped), the annulus and the chute going on to 49,
     shear-gravity stopping at 25; the first 7 solved one by one, every later node and
-    the four checks at once from the interpolant (none left to the one-size route);
-    each node solved once, and the checks agree with the interpolant."""
+    the four checks at once from the interpolant (a mesh of its own excepted, which
+    costs less solved alone than padded into a stack: base.structures); each node
+    solved once, the checks with the count the last one forecast to suffice (the
+    annulus's forecast from 7 nodes, 25, falls short: its checks are solved again at
+    49), and the checks agree with the interpolant."""
     cfg = ft.configurations.get(config)
     calls, stacked = [], []
     real, at_once = type(cfg).spectral_law, type(cfg).spectral_law_started
@@ -137,14 +141,17 @@ def test_a_jop_locus_takes_the_cheapest_node_count_that_suffices(config, nodes, 
         calls.append(size)
         return real(self, size, material, walls, rtol, start=start)
 
-    def counted_many(self, sizes, starts, material, walls):
+    def counted_many(self, sizes, starts, material, walls, spread=0.0):
         stacked.extend(np.asarray(sizes).tolist())
-        return at_once(self, sizes, starts, material, walls)
+        return at_once(self, sizes, starts, material, walls, spread)
 
     monkeypatch.setattr(type(cfg), "spectral_law", counted)
     monkeypatch.setattr(type(cfg), "spectral_law_started", counted_many)
     L = ft.locus(config, np.geomspace(1.0, 200.0, 200), ft.GLASS_BEADS)
     assert L.route == f"chebyshev interpolation in log(size), {nodes} nodes"
-    assert len(calls) == 7 and len(stacked) == nodes - 7 + 4 and len(set(calls + stacked)) == nodes + 4
+    alone = len(calls) - 7  # after the first count: sizes whose mesh is solved alone, from their start
+    checks = {"annular": 8, "chute": 4, "shear-gravity": 4}[config]
+    assert 0 <= alone <= 2 and len(stacked) == nodes - 7 + checks
+    assert len(set(calls + stacked)) == len(calls + stacked) - alone == nodes + checks
     rel = L.error_estimates / L.excess
     assert np.all(rel <= 0.5e-10) and np.all(rel > 0)

@@ -72,11 +72,12 @@ class Route:
     with the points is faster than 33-129 nodes below that), and at how many nodes
     the interpolation starts for a range of a given width (``node_start``:
     (largest width of the log(size) range, node count), in order).  ``refine(sizes,
-    starts, material, walls)``, a Newton route's ``many`` from a start excess given
-    for each size (the interpolant of the nodes already solved, when an interpolated
-    locus adds nodes).  ``nested``: the node counts double (n -> 2n - 1, whose points
-    hold n's), each count's interpolant starting the next count's solves by
-    ``refine``, instead of the count the coefficients' decay forecasts (loci.NODES).
+    starts, material, walls, spread)``, a Newton route's ``many`` from a start excess
+    given for each size (the interpolant of the nodes already solved, when an
+    interpolated locus adds nodes; ``spread`` its estimated relative error).
+    ``nested``: the node counts double (n -> 2n - 1, whose points hold n's), each
+    count's interpolant starting the next count's solves by ``refine``, skipping the
+    counts its coefficients' decay forecasts to fall short (loci.NODES otherwise).
     The default ``node_start``, the linear law's: 25 nodes met 1e-12 on 40 random
     loci of annular shear and shear with gravity over every range up to e^7.1 and
     missed on some from e^7.5."""
@@ -84,7 +85,7 @@ class Route:
     method: str
     solve: Callable[[float, Material, Walls, float], Solve]
     many: Callable[[np.ndarray, Material, Walls], list] | None = None
-    refine: Callable[[np.ndarray, np.ndarray, Material, Walls], list] | None = None
+    refine: Callable[[np.ndarray, np.ndarray, Material, Walls, float], list] | None = None
     interpolate: bool = False
     interpolate_from: int = 0
     node_start: tuple[tuple[float, int], ...] = ((3.0, 17), (7.0, 25), (math.inf, 33))

@@ -446,8 +446,8 @@ class Chute(Configuration):
             raise ConvergenceError(f"chute at W/d={size:g}: {exc}; left to the generic solver") from None
         return Solve(r.value, r.error, "spectral", r.unknowns)
 
-    def spectral_law_started(self, sizes: np.ndarray, starts: np.ndarray, material: Material, walls: Walls
-                             ) -> list[Solve | None]:
+    def spectral_law_started(self, sizes: np.ndarray, starts: np.ndarray, material: Material, walls: Walls,
+                             spread: float = 0.0) -> list[Solve | None]:
         """``spectral_law`` at many widths from starts near their roots (Route.refine):
         each width graded for its start as there, the widths whose meshes share a
         structure solved at once (numerics.lawroots.law_roots: the same Newton steps,
@@ -455,8 +455,11 @@ class Chute(Configuration):
         grading, by ``spectral_law`` from its start.  None where that fails."""
         sizes, starts = np.asarray(sizes, float), np.asarray(starts, float)
         mu_s = material.mu_s
-        live = np.nonzero((starts > 0) & (starts < material.law.mu_max - mu_s))[0]
-        graded_for = np.array([self._law_layer(float(sizes[j]), material, float(starts[j])) for j in live])
+        top = material.law.mu_max - mu_s
+        live = np.nonzero((starts > 0) & (starts < top))[0]
+        graded_for = np.array([self._law_layer(float(sizes[j]), material,
+                                               float(starts[j]) + min(spread * float(starts[j]), 0.1 * (top - starts[j])))
+                               for j in live])
         edges = [graded_into(self._edges(float(sizes[j]), material, mu_s + float(starts[j])), 0.5 * g)
                  for j, g in zip(live.tolist(), graded_for.tolist(), strict=True)]
 

@@ -447,8 +447,8 @@ class SemiInfinite(Configuration):
 
         return h * wkb_cuts(kappa, CUT_DECAY, 1.0, points)
 
-    def spectral_law_started(self, sizes: np.ndarray, starts: np.ndarray, material: Material, walls: Walls
-                             ) -> list[Solve | None]:
+    def spectral_law_started(self, sizes: np.ndarray, starts: np.ndarray, material: Material, walls: Walls,
+                             spread: float = 0.0) -> list[Solve | None]:
         """``spectral_law`` at many sizes from starts near their roots (Route.refine:
         an interpolant of a locus's solved nodes): each size cut and graded for its
         start as there, the sizes whose meshes share a structure solved at once
@@ -459,7 +459,7 @@ class SemiInfinite(Configuration):
         top = material.law.mu_max - material.mu_s
         live = np.nonzero((starts > 0) & (starts < top))[0]
         e0 = starts[live]
-        made_for = e0 + np.minimum(CUT_AHEAD * e0, 0.1 * (top - e0))
+        made_for = e0 + np.minimum(max(CUT_AHEAD, spread) * e0, 0.1 * (top - e0))
         U = 1.05 * self._law_cuts_rows(sizes[live], material, made_for) if live.size else e0
         edges = [graded_into(self._cut_edges(float(sizes[j]), material, float(u)),
                              0.5 * self._law_layer(float(sizes[j]), material, float(e)))
