@@ -310,7 +310,7 @@ class SemiInfinite(Configuration):
 
         def cuts(lam: np.ndarray, x: np.ndarray) -> np.ndarray:
             # 513 points: the cut within ~0.3 % of the converged one (measured), inside the 1.05 margin
-            return self._law_cuts(size, material, lam, x, points=513)
+            return self._law_cuts(size, material, lam, x)
 
         bound = GROWTH_BINDING_MIN * abs(s_far)
         # lambda guessed below its value (the turning point, and so the cut, lies further out)
@@ -348,7 +348,7 @@ class SemiInfinite(Configuration):
 
         return law_forms(material, parts, NATURAL if walls.bc == "neumann" else DIRICHLET, DIRICHLET)
 
-    def _law_cuts(self, size: float, material: Material, lam: np.ndarray, e: np.ndarray, points: int = 2049
+    def _law_cuts(self, size: float, material: Material, lam: np.ndarray, e: np.ndarray, points: int = 513
                   ) -> np.ndarray:
         """u where the WKB exponent of sqrt(w (lambda - S(mu_w f))/p) from the turning
         point reaches CUT_DECAY, for every (lambda, e) given (lambda = 0: the marginal
@@ -390,7 +390,7 @@ class SemiInfinite(Configuration):
         make = self._law_forms(size, material, walls)
 
         def cut(e: float) -> float:
-            return float(self._law_cuts(size, material, np.zeros(1), np.array([e]))[0])
+            return float(self._law_cuts_rows(np.array([size]), material, np.array([e]))[0])
 
         def layer(e: float) -> float:
             return self._law_layer(size, material, e)
@@ -431,10 +431,11 @@ class SemiInfinite(Configuration):
                        ) -> np.ndarray:
         """:meth:`_law_cuts` of the marginal mode (lambda = 0) for many (size, e) at
         once, each row on its own scale: the trapezoid rule in s = u / h, h 1.5 x the
-        linear law's cut at that e (where the one-size cut starts).  On 513 points
-        (2049 cost 11x as much for 49 rows): the cut is the first point past the
-        target, so a coarser rule gives a longer one, never a shorter (measured: at
-        most 0.22 % longer than on 2049, glass beads, sizes 1..1e5)."""
+        linear law's cut at that e; ``spectral_law``'s cut is the one row of its size.
+        On 513 points (2049 cost 11x as much for 49 rows, and 70 us of a 0.57 ms
+        threshold): the cut is the first point past the target, so a coarser rule
+        gives a longer one, never a shorter (measured: at most 0.22 % longer than on
+        2049, glass beads, sizes 1..1e5)."""
         h = 1.5 * np.asarray(self.cut_from(sizes, material, material.mu_s, material.mu_s + e), float)
 
         def kappa(x):
