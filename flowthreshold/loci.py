@@ -146,7 +146,8 @@ solves (as 25 -> 33) where 33 -> 65 costs 32.  21 (and 41 after it) is shear wit
 gravity's start for ranges up to e^5; 257 and 513 serve wide loci of many points (a
 chute locus over W/d = 0.01..1e6: 257 or 513 nodes, its widths below 0.1 A in
 mpmath); ``worth`` keeps every count below half the points.  A nested route
-(Route.nested: the any-law routes) doubles instead, n -> 2n - 1 from its start."""
+(Route.nested: the any-law routes) doubles instead, n -> 2n - 1 from its start,
+skipping the counts the decay forecasts to fall short, up to as many as the points."""
 CHECKS = 4
 
 
@@ -243,7 +244,8 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
                 # skip the counts that the coefficients' decay says fall short
                 want = chebfit.needed(c, max(0.5 * tol - chebfit.lebesgue(4 * n) * node_rel, 0.05 * tol) / em.SAFETY)
                 if routes[0].nested:  # nested: every count's nodes are the next's, so only the starts differ
-                    counts = [m for m in counts if m >= want] or counts[-1:]
+                    if math.isfinite(want):  # (coefficients that do not fall: the next count)
+                        counts = [m for m in counts if m >= want] or counts[-1:]
                 else:
                     counts = sorted((m for m in counts if m >= min(want, NODES[-1])),
                                     key=lambda m: (sum(float(t) not in cache for t in chebfit.nodes(m, a, b)), -m))
