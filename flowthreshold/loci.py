@@ -147,8 +147,16 @@ gravity's start for ranges up to e^5; 257 and 513 serve wide loci of many points
 chute locus over W/d = 0.01..1e6: 257 or 513 nodes, its widths below 0.1 A in
 mpmath); ``worth`` keeps every count below half the points.  A nested route
 (Route.nested: the any-law routes) doubles instead, n -> 2n - 1 from its start,
-skipping the counts the decay forecasts to fall short, up to as many as the points."""
+skipping the counts the decay forecasts to fall short, while STACKED_COST says they
+are worth it."""
 CHECKS = 4
+STACKED_COST = 1 / 3
+"""What a node a nested route solves at once from an interpolant costs, against a
+point solved on its own (measured on glass-bead loci: 0.2-0.35 ms a node in a stack,
+0.6-2 ms a point continued from its neighbours): such a route's counts are worth
+solving while its first count plus STACKED_COST x the rest and the checks are at most
+the points (a 40-point locus over 1..200 takes 49 nodes in ~30 ms instead of 40 solves
+of 50-80 ms)."""
 
 
 def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, walls, method: str,
@@ -210,11 +218,13 @@ def _interpolated(cfg: Configuration, grid: np.ndarray, material: Material, wall
                 node(t)
         return [node(float(t)) for t in ts]
 
-    def worth(n: int) -> bool:  # the nodes and checks cost less than the points themselves
-        # (a nested route's later nodes are solved at once, at a third of a point's cost or less)
-        return n + CHECKS <= (grid.size if routes[0].nested else grid.size // 2)
-
     first = next(n for width, n in routes[0].node_start if b - a <= width)
+
+    def worth(n: int) -> bool:  # the nodes and checks cost less than the points themselves
+        if routes[0].nested:  # the first count one by one, the later nodes and checks at STACKED_COST
+            return first + STACKED_COST * (n - first + CHECKS) <= grid.size
+        return n + CHECKS <= grid.size // 2
+
     if routes[0].nested:  # n -> 2n - 1, every count's nodes among the next's
         counts = [m for m in ((first - 1) * 2 ** k + 1 for k in range(12)) if worth(m)]
     else:

@@ -156,3 +156,20 @@ def test_a_wide_jop_locus_is_interpolated(config, nodes):
         ref = cfg.spectral_law(float(L.sizes[k]), ft.GLASS_BEADS, cfg.walls(), 0.0)
         assert abs(L.excess[k] - ref.excess) <= L.error_estimates[k] / 3 + ref.error
         assert L.error_estimates[k] <= 1e-10 * L.excess[k]
+
+
+@pytest.mark.parametrize("config", ["annular", "chute"])
+def test_a_short_jop_locus_is_interpolated_when_its_stacked_nodes_cost_less(config):
+    """40 glass-bead sizes over 1..200: 49 nodes (7 alone, 42 and the checks stacked, at
+    loci.STACKED_COST a point) cost less than the 40 points solved one by one, so the
+    locus is interpolated; at sizes between the nodes within a third of its estimates
+    (plus the reference's) of the one-size route."""
+    from flowthreshold.loci import STACKED_COST
+
+    assert 7 + STACKED_COST * (49 - 7 + 4) <= 40 < 49
+    cfg = ft.configurations.get(config)
+    L = ft.locus(config, np.geomspace(1.0, 200.0, 40), ft.GLASS_BEADS)
+    assert L.route == "chebyshev interpolation in log(size), 49 nodes"
+    for k in (1, 17, 38):
+        ref = cfg.spectral_law(float(L.sizes[k]), ft.GLASS_BEADS, cfg.walls(), 0.0)
+        assert abs(L.excess[k] - ref.excess) <= L.error_estimates[k] / 3 + ref.error
