@@ -353,14 +353,17 @@ class SemiInfinite(Configuration):
         """u where the WKB exponent of sqrt(w (lambda - S(mu_w f))/p) from the turning
         point reaches CUT_DECAY, for every (lambda, e) given (lambda = 0: the marginal
         mode), by the trapezoid rule from 1.5 x the linear law's cut at the largest e."""
-        def kappa(u):
-            f, c = self.field_u(u)
-            w = self.growth_weight(u, size, material)
-            p = np.broadcast_to(np.asarray(self.coefficients(u, size, material)[0], float), u.shape)
-            S = law_source(material, f[None, :], c[None, :], e[:, None])[0]
-            return np.sqrt(np.maximum(w * (lam[:, None] - S) / p, 0.0))
+        return wkb_cuts(lambda u: self._law_decay(u[None, :], size, material, lam[:, None], e[:, None]), CUT_DECAY,
+                        1.5 * self.cut(size, material, float(np.max(e))), points)
 
-        return wkb_cuts(kappa, CUT_DECAY, 1.5 * self.cut(size, material, float(np.max(e))), points)
+    def _law_decay(self, u: np.ndarray, size, material: Material, lam, e) -> np.ndarray:
+        """The WKB decay rate sqrt(w (lambda - S(mu_w f))/p) (0 before the turning
+        point) at u, for (size, lambda, e) broadcast against u (one row per problem)."""
+        f, c = self.field_u(u)
+        w = self.growth_weight(u, size, material)
+        p = np.broadcast_to(np.asarray(self.coefficients(u, size, material)[0], float), np.shape(w))
+        S = law_source(material, f, c, e)[0]
+        return np.sqrt(np.maximum(w * (lam - S) / p, 0.0))
 
     def _law_layer(self, size: float, material: Material, e: float) -> float:
         """The width in u of the law's wall layer at excess e: where mu_max - mu doubles
@@ -439,12 +442,7 @@ class SemiInfinite(Configuration):
         h = 1.5 * np.asarray(self.cut_from(sizes, material, material.mu_s, material.mu_s + e), float)
 
         def kappa(x):
-            u = h[:, None] * x[None, :]
-            f, c = self.field_u(u)
-            w = self.growth_weight(u, sizes[:, None], material)
-            p = np.broadcast_to(np.asarray(self.coefficients(u, sizes[:, None], material)[0], float), u.shape)
-            S = law_source(material, f, c, e[:, None])[0]
-            return h[:, None] * np.sqrt(np.maximum(-w * S / p, 0.0))
+            return h[:, None] * self._law_decay(h[:, None] * x[None, :], sizes[:, None], material, 0.0, e[:, None])
 
         return h * wkb_cuts(kappa, CUT_DECAY, 1.0, points)
 

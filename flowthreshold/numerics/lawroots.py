@@ -21,7 +21,7 @@ import numpy as np
 
 from . import errormodel as em
 from .pencil import COARSE_SETTLED, LAW_STACK_ORDERS, LAW_TOP, MARGINAL_FREE, START_NEAR_ZERO, Variable, newton_update
-from .sem import NEAR_FIRST, SETTLE_ULPS, End, FormStack, element_nodes, polish_gap, rule
+from .sem import NEAR_FIRST, SETTLE_ULPS, End, FormStack, element_nodes, polish_gap
 
 Parts = Callable[[np.ndarray], tuple]
 """nodes (S, E, N+1) of all S members -> (p, w, f, c = 1 - f) on them, each
@@ -57,33 +57,18 @@ class _Degree:
         self.w, self.f, self.c = (np.broadcast_to(np.asarray(a, float), shape) for a in (w, f, c))
         self.source = source
         self.base = FormStack(edges, order, p, np.zeros(shape), self.w, left, right)
-        self.legendre = rule(order).to_legendre
 
     def at(self, e: np.ndarray) -> tuple[FormStack, np.ndarray]:
         """The stack with the potential -w S at each member's excess, and d q/d e."""
         S, dS = self.source(self.f, self.c, e[:, None, None])
         return self.base.with_potential(-self.w * S), -self.w * dS * self.f
 
-    def slopes(self, st: FormStack, dq: np.ndarray, rows: np.ndarray, X: np.ndarray) -> np.ndarray:
+    @staticmethod
+    def slopes(st: FormStack, dq: np.ndarray, rows: np.ndarray, X: np.ndarray) -> np.ndarray:
         """d sigma/d e = int (dq/de) g^2 / int w g^2 (Hellmann-Feynman) of members ``rows``."""
-        G = self._full(st, X)
-        g2 = G[:, st.idx] ** 2
+        g2 = st.full(X)[:, st.idx] ** 2
         wq = st.wq[rows]
         return (wq * dq[rows] * g2).sum(axis=(1, 2)) / (wq * st.r[rows] * g2).sum(axis=(1, 2))
-
-    def tails(self, st: FormStack, X: np.ndarray) -> np.ndarray:
-        """Per member the largest relative size of an element's two highest Legendre
-        coefficients (:meth:`~.sem.Form.tails`)."""
-        G = self._full(st, X)
-        c = G[:, st.idx] @ self.legendre.T
-        top = np.max(np.abs(G), axis=1)
-        return np.max(np.abs(c[:, :, -2:]), axis=(1, 2)) / np.where(top > 0, top, 1.0)
-
-    @staticmethod
-    def _full(st: FormStack, X: np.ndarray) -> np.ndarray:
-        G = np.zeros((X.shape[0], st.n))
-        G[:, st.free] = X
-        return G
 
 
 def _inverse(st: FormStack, rows: np.ndarray, shifts: np.ndarray, X: np.ndarray, settle: np.ndarray | None,
@@ -112,11 +97,11 @@ def _inverse(st: FormStack, rows: np.ndarray, shifts: np.ndarray, X: np.ndarray,
         ok &= good | ~live
         live &= good
         my = np.where(good, my, 1.0)
-        est = shifts + (MX * X).sum(axis=1) / my  # the Wielandt estimate
-        X[good] = Y[good] / np.sqrt(my[good])[:, None]
         if settle is not None:
+            est = shifts + (MX * X).sum(axis=1) / my  # the Wielandt estimate
             live &= ~(np.abs(est - prev) <= settle)
             prev = est
+        X[good] = Y[good] / np.sqrt(my[good])[:, None]
     if settle is not None:
         ok &= ~live  # the ones still live did not settle
     return ok, X
@@ -234,7 +219,7 @@ def law_roots(edges: np.ndarray, parts: Parts, source: Source, left: End, right:
         step = ef - ec
         remainder = em.NEWTON_MODEL_SAFETY * step * step / np.minimum(ef, top - ef)
         ok &= (val >= -delta) & (slope < 0) & (ef > 0) & (ef < top) & (remainder <= MARGINAL_FREE * ef)
-    ok &= fine.tails(st, Xf) <= 1e-8
+    ok &= st.tails(Xf) <= 1e-8
     grading = st.grading(done)
     for i in np.nonzero(ok)[0].tolist():
         j = int(done[i])

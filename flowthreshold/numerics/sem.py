@@ -710,13 +710,13 @@ class FormStack:
         W_sub, W_diag = _block_band(N)
         start, stop = (1 if left.dirichlet else 0), n - (1 if right.dirichlet else 0)
         self.free = np.arange(start, stop)
-        take, put = _free_band_gather(E, N, start, stop)
         self._ab = np.zeros((S, (N + 1) * (stop - start)))  # flat, the main diagonal (the first row) 0
         if np.ndim(p) == 0:  # a constant p: the unit block's entries scaled by p / h, one product
             ph = float(p) / h
             self._ab[:] = ph @ _unit_band(E, N, start, stop)
             kin = ph.reshape(S * E, 1) * (R.w @ W_diag)[None, :]
         else:
+            take, put = _free_band_gather(E, N, start, stop)
             c = (R.w * self.p / h[:, :, None]).reshape(S * E, N + 1)
             self._ab[:, put] = (c @ W_sub).reshape(S, -1)[:, take]
             kin = c @ W_diag
@@ -776,13 +776,25 @@ class FormStack:
     def member_at(self, j: int) -> Form:
         return Form(Mesh(self.edges[j], self.order), self.p[j], self.q[j], self.r[j], self.left, self.right)
 
+    def full(self, x: np.ndarray) -> np.ndarray:
+        """Rows of free unknowns as full nodal vectors (:meth:`Form.full`)."""
+        G = np.zeros((x.shape[0], self.n))
+        G[:, self.free] = x
+        return G
+
     def quotients(self, rows: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Rayleigh quotients and the sizes of their terms of members ``rows`` for the
         vectors ``x`` (one row of free unknowns each)."""
-        G = np.zeros((x.shape[0], self.n))
-        G[:, self.free] = x
-        return _ratios(*_terms(G, self.idx, rule(self.order).D, self.h[rows], self.wq[rows], self.p[rows],
+        return _ratios(*_terms(self.full(x), self.idx, rule(self.order).D, self.h[rows], self.wq[rows], self.p[rows],
                                self.qd[rows], self.qabs[rows], self.bd, self.rd[rows]))
+
+    def tails(self, x: np.ndarray) -> np.ndarray:
+        """Per row of ``x`` (free unknowns) the largest over the elements of
+        :meth:`Form.tails` (the two highest Legendre coefficients relative to max |g|)."""
+        G = self.full(x)
+        c = G[:, self.idx] @ rule(self.order).to_legendre.T
+        top = np.max(np.abs(G), axis=1)
+        return np.max(np.abs(c[:, :, -2:]), axis=(1, 2)) / np.where(top > 0, top, 1.0)
 
     def coarsened(self, x: np.ndarray, degree: int) -> np.ndarray:
         return _coarsened(x, self.n, self.free, self.idx, self.order, degree)
